@@ -1,0 +1,14 @@
+//! Point clouds in typed frames, the world -> cube -> zoomed-cube transforms, farthest point
+//! sampling, and PLY input/output.
+
+mod cloud;
+mod fps;
+mod frame;
+mod ply;
+mod transform;
+
+pub use cloud::PointCloud;
+pub use fps::farthest_point_sampling;
+pub use frame::{Cube, CubePoint, Frame, Point, World, WorldPoint};
+pub use ply::{PlyError, PlyFormat, read_ply, write_ply};
+pub use transform::Similarity;
