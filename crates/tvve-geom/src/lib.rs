@@ -34,8 +34,8 @@ pub use bounds::SceneBounds;
 pub use camera::{Camera, CubeView, ImagePoint, LookAtParams, Projection, cube_cameras, look_at};
 pub use error::GeomError;
 pub use pointcloud::{
-    Cube, CubePoint, Frame, Point, PointCloud, Similarity, World, WorldPoint,
-    farthest_point_sampling,
+    Cube, CubePoint, Frame, PlyError, PlyFormat, Point, PointCloud, Similarity, World, WorldPoint,
+    farthest_point_sampling, read_ply, read_ply_from, write_ply, write_ply_to,
 };
 pub use pose::Pose;
 pub use rng::SeededRng;

@@ -64,7 +64,7 @@ impl Pose {
     /// `self * other`: apply `other` first, then `self`.
     pub fn compose(&self, other: &Pose) -> Pose {
         Pose {
-            rotation: self.rotation.mul(other.rotation),
+            rotation: self.rotation * other.rotation,
             translation: self.rotation.rotate(other.translation) + self.translation,
         }
     }

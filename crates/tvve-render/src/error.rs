@@ -24,6 +24,14 @@ pub enum RenderError {
         /// The limit (2^32 - 1).
         limit: usize,
     },
+    /// A view with 2^31 pixels or more.
+    #[error("a {width}x{height} view is too large (at most 2^31 - 1 pixels)")]
+    ViewTooLarge {
+        /// Width requested.
+        width: usize,
+        /// Height requested.
+        height: usize,
+    },
     /// Views of one render call must share one image size.
     #[error("view {view} is {got_width}x{got_height}, expected {width}x{height} like view 0")]
     MixedSizes {

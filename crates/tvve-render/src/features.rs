@@ -37,6 +37,9 @@ pub struct FeatureImages {
     pub(crate) data: Vec<f32>,
     /// Per view and pixel, the index of the point shown there (u32::MAX when empty).
     pub(crate) point_index: Vec<u32>,
+    /// The `(views, width, height)` whose constant pixel-location channels `data` holds, so a
+    /// reused buffer of the same shape skips rewriting them.
+    pub(crate) location_for: Option<(usize, usize, usize)>,
 }
 
 impl FeatureImages {
@@ -91,6 +94,11 @@ impl FeatureImages {
             .iter()
             .filter(|&&i| i != u32::MAX)
             .count()
+    }
+
+    /// Whether the pixel-location channels must be written for this shape.
+    pub(crate) fn needs_location(&self, views: usize, width: usize, height: usize) -> bool {
+        self.location_for != Some((views, width, height))
     }
 
     pub(crate) fn resize(&mut self, views: usize, width: usize, height: usize) {

@@ -30,7 +30,10 @@ pub mod scene;
 
 pub use error::RenderError;
 pub use features::{FEATURE_CHANNELS, FeatureImages, channel};
-pub use heatmap::{GtHeatmap, MostLikelyPoint, gt_heatmaps, most_likely_point, most_likely_point_dense};
+pub use heatmap::{
+    GT_SIGMA_PX, GtHeatmap, MostLikelyPoint, gt_heatmaps, most_likely_point,
+    most_likely_point_dense,
+};
 pub use options::RenderOptions;
 pub use renderer::Renderer;
 

@@ -50,8 +50,18 @@ mod tests {
         let mut o = RenderOptions::rvt2(224).splat_offsets();
         o.sort();
         assert_eq!(o, vec![(-1, 0), (0, -1), (0, 0), (0, 1), (1, 0)]);
-        let none = RenderOptions { splat_radius_px: 0.0 }.splat_offsets();
+        let none = RenderOptions {
+            splat_radius_px: 0.0,
+        }
+        .splat_offsets();
         assert_eq!(none, vec![(0, 0)]);
-        assert_eq!(RenderOptions { splat_radius_px: 1.5 }.splat_offsets().len(), 9);
+        assert_eq!(
+            RenderOptions {
+                splat_radius_px: 1.5
+            }
+            .splat_offsets()
+            .len(),
+            9
+        );
     }
 }

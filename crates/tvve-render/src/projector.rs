@@ -13,7 +13,7 @@ pub(crate) struct Projector {
     bx: f32,
     ay: f32,
     by: f32,
-    perspective: bool,
+    pub(crate) perspective: bool,
     pub(crate) width: usize,
     pub(crate) height: usize,
 }
@@ -35,31 +35,38 @@ impl Projector {
         }
     }
 
-    /// The flat pixel index and depth of `p`, or `None` when it is behind the camera or outside
-    /// the image (NaN coordinates fail every compare and are dropped too).
+    /// The flat pixel index and depth of `p`, branch-free: `(pixel, depth, inside)`, where `pixel` is only
+    /// meaningful when `inside`. The arithmetic order matches the NumPy peer exactly.
     #[inline(always)]
-    pub(crate) fn pixel(&self, p: &[f32; 3]) -> Option<(usize, f32)> {
+    pub(crate) fn pixel_unchecked<const PERSPECTIVE: bool>(
+        &self,
+        x: f32,
+        y: f32,
+        z: f32,
+    ) -> (u32, f32, bool) {
         let m = &self.m;
-        let cx = m[0][0] * p[0] + m[0][1] * p[1] + m[0][2] * p[2] + m[0][3];
-        let cy = m[1][0] * p[0] + m[1][1] * p[1] + m[1][2] * p[2] + m[1][3];
-        let cz = m[2][0] * p[0] + m[2][1] * p[1] + m[2][2] * p[2] + m[2][3];
-        let (u, v) = if self.perspective {
-            if !(cz > 0.0) {
-                return None;
-            }
+        let cx = m[0][0] * x + m[0][1] * y + m[0][2] * z + m[0][3];
+        let cy = m[1][0] * x + m[1][1] * y + m[1][2] * z + m[1][3];
+        let cz = m[2][0] * x + m[2][1] * y + m[2][2] * z + m[2][3];
+        let (u, v, in_front) = if PERSPECTIVE {
             let inv = 1.0 / cz;
-            (self.ax * cx * inv + self.bx, self.ay * cy * inv + self.by)
+            (
+                self.ax * (cx * inv) + self.bx,
+                self.ay * (cy * inv) + self.by,
+                cz > 0.0,
+            )
         } else {
-            if !(cz >= 0.0) {
-                return None;
-            }
-            (self.ax * cx + self.bx, self.ay * cy + self.by)
+            (self.ax * cx + self.bx, self.ay * cy + self.by, cz >= 0.0)
         };
-        if u >= 0.0 && v >= 0.0 && u < self.width as f32 && v < self.height as f32 {
-            Some((v as usize * self.width + u as usize, cz))
-        } else {
-            None
-        }
+        let inside =
+            in_front & (u >= 0.0) & (v >= 0.0) & (u < self.width as f32) & (v < self.height as f32);
+        // Zero when outside, so that the conversions below never see NaN or out-of-range values.
+        let (u, v) = if inside { (u, v) } else { (0.0, 0.0) };
+        // SAFETY: u and v are finite and in [0, width) x [0, height), and `check_inputs` caps
+        // width * height below 2^31, so they fit in i32 (signed: SSE2 converts those natively).
+        let (col, row) = unsafe { (u.to_int_unchecked::<i32>(), v.to_int_unchecked::<i32>()) };
+        let pixel = (row * self.width as i32 + col) as u32;
+        (pixel, cz, inside)
     }
 
     /// The 16 numbers of this view in the NumPy peer's layout: the 3x4 matrix row-major, then

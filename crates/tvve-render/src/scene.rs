@@ -23,8 +23,17 @@ pub struct RgbdFrame {
 #[derive(Debug, Clone, Copy)]
 enum Shape {
     /// Axis-aligned box.
-    Cuboid { lo: Vector3<f64>, hi: Vector3<f64>, rgb: [f64; 3], checker: bool },
-    Sphere { centre: Vector3<f64>, radius: f64, rgb: [f64; 3] },
+    Cuboid {
+        lo: Vector3<f64>,
+        hi: Vector3<f64>,
+        rgb: [f64; 3],
+        checker: bool,
+    },
+    Sphere {
+        centre: Vector3<f64>,
+        radius: f64,
+        rgb: [f64; 3],
+    },
     /// The plane x = `at`, facing +x (a back wall).
     WallX { at: f64, rgb: [f64; 3] },
     /// The plane z = `at`, facing +z (the floor).
@@ -45,8 +54,14 @@ impl TabletopScene {
     pub fn new(seed: u64) -> Self {
         let mut rng = SeededRng::new(seed);
         let mut shapes = vec![
-            Shape::Floor { at: 0.0, rgb: [0.35, 0.33, 0.32] },
-            Shape::WallX { at: -1.0, rgb: [0.80, 0.80, 0.78] },
+            Shape::Floor {
+                at: 0.0,
+                rgb: [0.35, 0.33, 0.32],
+            },
+            Shape::WallX {
+                at: -1.0,
+                rgb: [0.80, 0.80, 0.78],
+            },
             Shape::Cuboid {
                 lo: Vector3::new(-0.55, -0.75, TABLE_TOP_Z - 0.05),
                 hi: Vector3::new(0.95, 0.75, TABLE_TOP_Z),
@@ -58,7 +73,11 @@ impl TabletopScene {
             let x = rng.uniform(-0.1, 0.5);
             let y = rng.uniform(-0.35, 0.35);
             let size = rng.uniform(0.03, 0.09);
-            let rgb = [rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0), rng.uniform(0.1, 1.0)];
+            let rgb = [
+                rng.uniform(0.1, 1.0),
+                rng.uniform(0.1, 1.0),
+                rng.uniform(0.1, 1.0),
+            ];
             shapes.push(if k % 2 == 0 {
                 let h = rng.uniform(0.03, 0.15);
                 Shape::Cuboid {
@@ -101,7 +120,12 @@ impl TabletopScene {
                 }
             }
         }
-        RgbdFrame { name, camera: *camera, depth, rgb }
+        RgbdFrame {
+            name,
+            camera: *camera,
+            depth,
+            rgb,
+        }
     }
 
     /// Nearest hit `(t, normal, colour)` along `eye + t dir`, t > 0.
@@ -118,11 +142,19 @@ impl TabletopScene {
     }
 }
 
-fn intersect(shape: &Shape, eye: Vector3<f64>, dir: Vector3<f64>) -> Option<(f64, Vector3<f64>, [f64; 3])> {
+fn intersect(
+    shape: &Shape,
+    eye: Vector3<f64>,
+    dir: Vector3<f64>,
+) -> Option<(f64, Vector3<f64>, [f64; 3])> {
     match *shape {
         Shape::Floor { at, rgb } => plane_hit(eye.z, dir.z, at).map(|t| (t, Vector3::z(), rgb)),
         Shape::WallX { at, rgb } => plane_hit(eye.x, dir.x, at).map(|t| (t, Vector3::x(), rgb)),
-        Shape::Sphere { centre, radius, rgb } => {
+        Shape::Sphere {
+            centre,
+            radius,
+            rgb,
+        } => {
             let oc = eye - centre;
             let (a, b, c) = (dir.dot(&dir), oc.dot(&dir), oc.dot(&oc) - radius * radius);
             let disc = b * b - a * c;
@@ -132,7 +164,12 @@ fn intersect(shape: &Shape, eye: Vector3<f64>, dir: Vector3<f64>) -> Option<(f64
             let t = (-b - disc.sqrt()) / a;
             (t > 1e-9).then(|| (t, (eye + dir * t - centre) / radius, rgb))
         }
-        Shape::Cuboid { lo, hi, rgb, checker } => {
+        Shape::Cuboid {
+            lo,
+            hi,
+            rgb,
+            checker,
+        } => {
             let (mut t0, mut t1, mut axis) = (f64::NEG_INFINITY, f64::INFINITY, 0);
             for a in 0..3 {
                 if dir[a].abs() < 1e-15 {
@@ -155,7 +192,8 @@ fn intersect(shape: &Shape, eye: Vector3<f64>, dir: Vector3<f64>) -> Option<(f64
             let mut normal = Vector3::zeros();
             normal[axis] = 1.0;
             let p = eye + dir * t0;
-            let colour = if checker && ((p.x / 0.05).floor() + (p.y / 0.05).floor()) as i64 % 2 == 0 {
+            let colour = if checker && ((p.x / 0.05).floor() + (p.y / 0.05).floor()) as i64 % 2 == 0
+            {
                 rgb.map(|c| c * 0.8)
             } else {
                 rgb
@@ -185,7 +223,17 @@ pub fn rlbench_like_cameras(size: usize) -> Result<Vec<(&'static str, Camera)>, 
         ("overhead", Vector3::new(-0.175, 0.0, 2.43)),
     ];
     let f = -(size as f64 / 2.0) / 20f64.to_radians().tan();
-    let k = Matrix3::new(f, 0.0, size as f64 / 2.0, 0.0, f, size as f64 / 2.0, 0.0, 0.0, 1.0);
+    let k = Matrix3::new(
+        f,
+        0.0,
+        size as f64 / 2.0,
+        0.0,
+        f,
+        size as f64 / 2.0,
+        0.0,
+        0.0,
+        1.0,
+    );
     rigs.iter()
         .map(|&(name, eye)| {
             let cv = look_at(eye, target, Vector3::z())?.to_matrix4();
@@ -220,12 +268,23 @@ mod tests {
         let frame = scene.render(name, &cam);
         // The image centre looks at the target on the table top (unless an object is there).
         let cloud = cam.depth_to_points(&frame.depth, &frame.rgb).unwrap();
-        let near_table = cloud.xyz().iter().filter(|p| (p[2] as f64 - TABLE_TOP_Z).abs() < 1e-4).count();
-        assert!(near_table > 64 * 64 / 4, "{near_table} points on the table top");
+        let near_table = cloud
+            .xyz()
+            .iter()
+            .filter(|p| (p[2] as f64 - TABLE_TOP_Z).abs() < 1e-4)
+            .count();
+        assert!(
+            near_table > 64 * 64 / 4,
+            "{near_table} points on the table top"
+        );
         let a = tabletop_cloud(3, 32).unwrap();
         let b = tabletop_cloud(3, 32).unwrap();
         assert_eq!(a, b);
         assert_ne!(a, tabletop_cloud(4, 32).unwrap());
-        assert_eq!(a.len(), 4 * 32 * 32, "every ray hits the floor, a wall or the table");
+        assert_eq!(
+            a.len(),
+            4 * 32 * 32,
+            "every ray hits the floor, a wall or the table"
+        );
     }
 }

@@ -1,1 +1,29 @@
-fn main() {}
+//! `tvve`: the command line over the tvve libraries. Flags and glue only; the work lives in the
+//! library crates (`tvve-geom`, `tvve-render`, ...), which never see clap types.
+
+mod cli;
+mod commands;
+mod png_out;
+mod view_spec;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let cli = cli::Cli::parse();
+    match commands::run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            // A closed pipe (`tvve ... | head`) is not a failure.
+            if err.chain().any(|e| {
+                e.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("tvve: error: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}

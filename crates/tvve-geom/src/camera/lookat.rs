@@ -114,12 +114,13 @@ fn spherical(theta: f64, phi: f64) -> Vector3<f64> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use std::f64::consts::{PI, TAU};
 
     proptest! {
         /// The frame is orthonormal, right-handed, and its forward axis points at the origin.
         #[test]
-        fn frame_is_orthonormal_and_looks_at_origin(theta in 0.0f64..3.1416, phi in 0.0f64..6.2832,
-                                                    r in 0.1f64..3.0, tu in 0.0f64..3.1416, pu in 0.0f64..6.2832) {
+        fn frame_is_orthonormal_and_looks_at_origin(theta in 0.0f64..PI, phi in 0.0f64..TAU,
+                                                    r in 0.1f64..3.0, tu in 0.0f64..PI, pu in 0.0f64..TAU) {
             let p = LookAtParams { theta, phi, r, theta_up: tu, phi_up: pu };
             let pose = p.pose().unwrap();
             let m = pose.rotation.to_matrix();

@@ -10,5 +10,5 @@ mod transform;
 pub use cloud::PointCloud;
 pub use fps::farthest_point_sampling;
 pub use frame::{Cube, CubePoint, Frame, Point, World, WorldPoint};
-pub use ply::{PlyError, PlyFormat, read_ply, write_ply};
+pub use ply::{PlyError, PlyFormat, read_ply, read_ply_from, write_ply, write_ply_to};
 pub use transform::Similarity;

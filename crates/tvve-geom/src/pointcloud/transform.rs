@@ -124,14 +124,14 @@ mod tests {
             let step = zoom.apply(cube.apply(world));
             let once = both.apply(world);
             let back = both.inverse().apply(once);
-            for i in 0..3 {
+            for (i, &orig) in p.iter().enumerate() {
                 prop_assert!((step.xyz[i] - once.xyz[i]).abs() < 1e-9);
-                prop_assert!((back.xyz[i] - p[i]).abs() < 1e-9);
+                prop_assert!((back.xyz[i] - orig).abs() < 1e-9);
             }
             let cloud = PointCloud::<World>::new(vec![p.map(|v| v as f32)], vec![[0.0; 3]]).unwrap();
             let round = both.inverse().apply_cloud(&both.apply_cloud(&cloud));
-            for i in 0..3 {
-                prop_assert!((round.xyz()[0][i] - cloud.xyz()[0][i]).abs() < 1e-5);
+            for (a, b) in round.xyz()[0].iter().zip(&cloud.xyz()[0]) {
+                prop_assert!((a - b).abs() < 1e-5);
             }
         }
     }

@@ -36,7 +36,7 @@ pub fn quat_from_euler_xyz_degrees(euler: [f64; 3]) -> Quaternion {
     let rx = Quaternion::from_axis_angle(Vector3::x(), a);
     let ry = Quaternion::from_axis_angle(Vector3::y(), b);
     let rz = Quaternion::from_axis_angle(Vector3::z(), c);
-    rz.mul(ry.mul(rx))
+    rz * (ry * rx)
 }
 
 /// The rotation matrix of extrinsic xyz Euler angles in degrees.

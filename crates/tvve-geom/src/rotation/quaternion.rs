@@ -116,17 +116,6 @@ impl Quaternion {
         Self::canonical(x, y, z, w)
     }
 
-    /// The Hamilton product `self * other`: first `other`, then `self`.
-    pub fn mul(self, other: Quaternion) -> Quaternion {
-        let (a, b) = (self, other);
-        Self::canonical(
-            a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
-            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
-            a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
-        )
-    }
-
     /// The inverse rotation.
     pub fn inverse(self) -> Quaternion {
         Self::canonical(-self.x, -self.y, -self.z, self.w)
@@ -140,7 +129,7 @@ impl Quaternion {
     /// The angle in radians of the rotation that takes `self` to `other` (0..=pi).
     pub fn angle_to(self, other: Quaternion) -> f64 {
         // atan2 of the relative rotation's vector and scalar parts: exact near 0, unlike acos.
-        let d = self.inverse().mul(other);
+        let d = self.inverse() * other;
         2.0 * (d.x * d.x + d.y * d.y + d.z * d.z).sqrt().atan2(d.w.abs())
     }
 
@@ -154,6 +143,21 @@ impl Quaternion {
             z: z * s,
             w: w * s,
         }
+    }
+}
+
+impl std::ops::Mul for Quaternion {
+    type Output = Quaternion;
+
+    /// The Hamilton product `self * other`: first `other`, then `self`.
+    fn mul(self, b: Quaternion) -> Quaternion {
+        let a = self;
+        Self::canonical(
+            a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+            a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+            a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+            a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+        )
     }
 }
 
@@ -213,9 +217,9 @@ mod tests {
 
         #[test]
         fn product_matches_matrix_product(a in any_quaternion(), b in any_quaternion()) {
-            let m = a.mul(b).to_matrix();
+            let m = (a * b).to_matrix();
             prop_assert!((m - a.to_matrix() * b.to_matrix()).norm() < 1e-12);
-            prop_assert!(a.mul(a.inverse()).angle_to(Quaternion::IDENTITY) < 1e-7);
+            prop_assert!((a * a.inverse()).angle_to(Quaternion::IDENTITY) < 1e-7);
         }
     }
 }

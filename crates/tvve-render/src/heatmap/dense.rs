@@ -24,7 +24,11 @@ pub fn most_likely_point_dense(
             let mut best = (f64::NEG_INFINITY, [x, 0, 0]);
             for y in 0..grid {
                 for z in 0..grid {
-                    let p = Vector3::new(voxel_centre(x, grid), voxel_centre(y, grid), voxel_centre(z, grid));
+                    let p = Vector3::new(
+                        voxel_centre(x, grid),
+                        voxel_centre(y, grid),
+                        voxel_centre(z, grid),
+                    );
                     let s = score_point(&views, p);
                     if s > best.0 {
                         best = (s, [x, y, z]);
@@ -35,7 +39,18 @@ pub fn most_likely_point_dense(
         })
         .reduce(
             || (f64::NEG_INFINITY, [usize::MAX; 3]),
-            |a, b| if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a },
+            |a, b| {
+                if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                    b
+                } else {
+                    a
+                }
+            },
         );
-    Ok(MostLikelyPoint::from_voxel(best.1, grid, best.0, grid * grid * grid))
+    Ok(MostLikelyPoint::from_voxel(
+        best.1,
+        grid,
+        best.0,
+        grid * grid * grid,
+    ))
 }

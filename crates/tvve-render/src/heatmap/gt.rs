@@ -36,7 +36,11 @@ impl GtHeatmap {
 }
 
 /// The target heatmap of `point` in every view, sigma in pixels (> 0).
-pub fn gt_heatmaps(point: Vector3<f64>, cameras: &[Camera], sigma_px: f32) -> Result<Vec<GtHeatmap>, RenderError> {
+pub fn gt_heatmaps(
+    point: Vector3<f64>,
+    cameras: &[Camera],
+    sigma_px: f32,
+) -> Result<Vec<GtHeatmap>, RenderError> {
     if !(sigma_px > 0.0 && sigma_px.is_finite()) {
         return Err(RenderError::NonPositive {
             what: "heatmap sigma_px".into(),
@@ -46,7 +50,10 @@ pub fn gt_heatmaps(point: Vector3<f64>, cameras: &[Camera], sigma_px: f32) -> Re
     for v in point.iter() {
         tvve_geom::GeomError::check_finite("heatmap target point", *v)?;
     }
-    Ok(cameras.iter().map(|c| gt_heatmap(point, c, sigma_px)).collect())
+    Ok(cameras
+        .iter()
+        .map(|c| gt_heatmap(point, c, sigma_px))
+        .collect())
 }
 
 fn gt_heatmap(point: Vector3<f64>, camera: &Camera, sigma: f32) -> GtHeatmap {

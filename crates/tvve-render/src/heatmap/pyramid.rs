@@ -74,7 +74,11 @@ mod tests {
             for r in r0..=r1 {
                 for c in c0..=c1 {
                     let inside = r >= 0 && c >= 0 && r < h as i64 && c < w as i64;
-                    truth = truth.max(if inside { map[r as usize * w + c as usize] } else { 0.0 });
+                    truth = truth.max(if inside {
+                        map[r as usize * w + c as usize]
+                    } else {
+                        0.0
+                    });
                 }
             }
             assert!(pyr.upper_bound(r0, r1, c0, c1) >= truth);

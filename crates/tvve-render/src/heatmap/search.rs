@@ -20,10 +20,17 @@ use crate::RenderError;
 
 /// The best voxel of the `grid^3` lattice over the cube `[-1, 1]^3`, for per-view heatmaps
 /// (non-negative scores such as softmax probabilities; one row-major map per camera).
-pub fn most_likely_point(maps: &[&[f32]], cameras: &[Camera], grid: usize) -> Result<MostLikelyPoint, RenderError> {
+pub fn most_likely_point(
+    maps: &[&[f32]],
+    cameras: &[Camera],
+    grid: usize,
+) -> Result<MostLikelyPoint, RenderError> {
     check_grid(grid)?;
     let views = ViewSampler::build(maps, cameras)?;
-    let pyramids: Vec<MaxPyramid> = views.iter().map(|v| MaxPyramid::new(v.map, v.width, v.height)).collect();
+    let pyramids: Vec<MaxPyramid> = views
+        .iter()
+        .map(|v| MaxPyramid::new(v.map, v.width, v.height))
+        .collect();
     let n_views = views.len() as f64;
     let bound = |cell: &Cell| -> f64 {
         views
@@ -41,7 +48,12 @@ pub fn most_likely_point(maps: &[&[f32]], cameras: &[Camera], grid: usize) -> Re
         visited += 1;
         let cell = entry.cell;
         if entry.exact {
-            return Ok(MostLikelyPoint::from_voxel(cell.lo, grid, entry.score, visited));
+            return Ok(MostLikelyPoint::from_voxel(
+                cell.lo,
+                grid,
+                entry.score,
+                visited,
+            ));
         }
         if cell.is_voxel() {
             let s = score_point(&views, cell.centre_point(grid));
@@ -59,7 +71,12 @@ pub fn most_likely_point(maps: &[&[f32]], cameras: &[Camera], grid: usize) -> Re
 fn view_bound(view: &ViewSampler, pyramid: &MaxPyramid, cell: &Cell, grid: usize) -> f32 {
     let lo = cell.lo.map(|i| voxel_centre(i, grid));
     let hi = cell.hi.map(|i| voxel_centre(i - 1, grid));
-    let (mut umin, mut umax, mut vmin, mut vmax) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut umin, mut umax, mut vmin, mut vmax) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for corner in 0..8 {
         let p = Vector3::new(
             if corner & 1 == 0 { lo[0] } else { hi[0] },

@@ -1,0 +1,126 @@
+//! The clap definitions: only what the user typed. `commands` turns it into library calls.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// TVVE (Task-aware Virtual View Exploration) for robot manipulation, on a CPU.
+#[derive(Debug, Parser)]
+#[command(name = "tvve", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a point cloud into virtual views: one RGB and one depth PNG per view.
+    ///
+    /// The cloud (world frame, metres) is cropped to the scene bounds and normalised into the
+    /// unit cube (centre of the bounds, 2 / largest side), then rendered like the policy's input.
+    Render(RenderArgs),
+    /// Benchmarks against the named peers, measured in the same run.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// PLY file to render (ascii or binary little-endian; x y z, optional red green blue).
+    #[arg(long, conflicts_with = "demo", required_unless_present = "demo")]
+    pub ply: Option<PathBuf>,
+    /// Render the built-in procedural tabletop (seen by 4 RLBench-like RGB-D cameras) instead of
+    /// a PLY file; also writes it as `scene.ply` into the output folder.
+    #[arg(long)]
+    pub demo: bool,
+    /// Seed of the demo scene.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Views: `cube` (RVT-2's top, front, right) or `lookat:THETA,PHI,R,THETA_UP,PHI_UP[;...]`
+    /// with angles in degrees (the paper's look-at parameters; the camera looks at the cube
+    /// centre from distance R in cube units, e.g. `lookat:60,30,1.2,0,0`).
+    #[arg(long, default_value = "cube")]
+    pub views: String,
+    /// Projection of look-at views: orthographic (2x2 window, as the official code) or
+    /// perspective (vertical field of view `--fov`).
+    #[arg(long, value_enum, default_value_t = ProjectionArg::Orthographic)]
+    pub projection: ProjectionArg,
+    /// Vertical field of view in degrees for `--projection perspective`.
+    #[arg(long, default_value_t = 60.0)]
+    pub fov: f64,
+    /// Image size in pixels (square).
+    #[arg(long, default_value_t = 224)]
+    pub size: usize,
+    /// Scene bounds: `rlbench` ([-0.3,-0.5,0.6,0.7,0.5,1.6]), `fit` (the cloud's bounding box),
+    /// or `x0,y0,z0,x1,y1,z1` in metres.
+    #[arg(long, default_value = "rlbench")]
+    pub bounds: String,
+    /// Splat radius in pixels (default: RVT-2's 0.012 cube units at this size; 1.344 px at 224).
+    #[arg(long)]
+    pub splat_radius: Option<f32>,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ProjectionArg {
+    Orthographic,
+    Perspective,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Render 3 cube views of 224^2 from a 65k-point cloud (4 cameras x 128^2): median time on
+    /// one core, against a vectorised NumPy z-buffer of the same job run in the same invocation.
+    Render(BenchRenderArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchRenderArgs {
+    /// Print one JSON document on stdout (human output goes to stderr).
+    #[arg(long)]
+    pub json: bool,
+    /// Timed repetitions per measurement.
+    #[arg(long, default_value_t = 50)]
+    pub repeats: usize,
+    /// View size in pixels.
+    #[arg(long, default_value_t = 224)]
+    pub size: usize,
+    /// Python interpreter for the NumPy peer.
+    #[arg(long, default_value = "python3")]
+    pub python: String,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_render_and_bench() {
+        let cli = Cli::try_parse_from([
+            "tvve",
+            "render",
+            "--demo",
+            "--out",
+            "x",
+            "--views",
+            "lookat:1,2,3,4,5",
+        ])
+        .unwrap();
+        let Command::Render(r) = cli.command else {
+            panic!()
+        };
+        assert!(r.demo && r.ply.is_none());
+        assert_eq!(r.size, 224);
+        assert!(
+            Cli::try_parse_from(["tvve", "render", "--out", "x"]).is_err(),
+            "needs --ply or --demo"
+        );
+        let cli = Cli::try_parse_from(["tvve", "bench", "render", "--json"]).unwrap();
+        let Command::Bench(BenchCommand::Render(b)) = cli.command else {
+            panic!()
+        };
+        assert!(b.json);
+    }
+}
