@@ -23,6 +23,7 @@
 mod error;
 mod features;
 pub mod heatmap;
+pub mod numpy_peer;
 mod options;
 mod projector;
 mod renderer;
@@ -36,9 +37,3 @@ pub use heatmap::{
 };
 pub use options::RenderOptions;
 pub use renderer::Renderer;
-
-/// The NumPy peer's per-view camera layout (16 f32: world-to-camera 3x4 row-major, ax, bx, ay, by),
-/// for `tvve bench render` and the parity test.
-pub fn peer_camera_layout(camera: &tvve_geom::Camera) -> [f32; 16] {
-    projector::Projector::new(camera).peer_layout()
-}

@@ -114,75 +114,61 @@ impl Renderer {
     }
 }
 
-/// [`PackedPoints::fill`] with [`coordinate_scale`], dispatched like [`render_view`].
-fn pack_points(points: &mut PackedPoints, cloud: &PointCloud<Cube>) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked just above.
-        return unsafe { pack_points_avx2(points, cloud) };
-    }
-    points.fill(cloud, coordinate_scale(cloud.xyz()));
-}
+/// Defines `$name`, which runs `$body` compiled for AVX2 when the CPU has it and portably
+/// otherwise, and `$portable`, the portable path alone (for the test that the two agree). One
+/// portable binary thus uses the wide vector unit where it exists; callees of `$body` must be
+/// `#[inline(always)]` to inherit it. Both paths give bit-identical results: Rust never contracts
+/// `a * b + c` into an FMA by itself.
+macro_rules! simd_dispatched {
+    ($(#[$meta:meta])* fn $name:ident / $portable:ident ($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+        $(#[$meta])*
+        fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            fn on_avx2($($arg: $ty),*) {
+                $portable($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2, checked just above.
+                return unsafe { on_avx2($($arg),*) };
+            }
+            $portable($($arg),*)
+        }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn pack_points_avx2(points: &mut PackedPoints, cloud: &PointCloud<Cube>) {
-    points.fill(cloud, coordinate_scale(cloud.xyz()));
-}
-
-/// Raster, splat and features of one view, on the widest vector unit the CPU has: the same
-/// code compiled twice, picked at run time, so one portable binary runs AVX2 where it exists.
-/// Both paths give bit-identical images (Rust never contracts a * b + c into an FMA by itself).
-fn render_view(
-    cloud: &PointCloud<Cube>,
-    points: &PackedPoints,
-    proj: &Projector,
-    splat: &Splat,
-    scratch: &mut ViewScratch,
-    data: &mut [f32],
-    index: &mut [u32],
-) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked just above.
-        return unsafe { render_view_avx2(cloud, points, proj, splat, scratch, data, index) };
-    }
-    render_view_body(cloud, points, proj, splat, scratch, data, index)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn render_view_avx2(
-    cloud: &PointCloud<Cube>,
-    points: &PackedPoints,
-    proj: &Projector,
-    splat: &Splat,
-    scratch: &mut ViewScratch,
-    data: &mut [f32],
-    index: &mut [u32],
-) {
-    render_view_body(cloud, points, proj, splat, scratch, data, index)
-}
-
-#[inline(always)]
-fn render_view_body(
-    cloud: &PointCloud<Cube>,
-    points: &PackedPoints,
-    proj: &Projector,
-    splat: &Splat,
-    scratch: &mut ViewScratch,
-    data: &mut [f32],
-    index: &mut [u32],
-) {
-    rasterise(points, proj, &mut scratch.zbuf);
-    let n = proj.width * proj.height;
-    let resolved = SplattedView {
-        zbuf: &scratch.zbuf[..n],
-        splat,
-        width: proj.width,
-        height: proj.height,
+        #[inline(always)]
+        fn $portable($($arg: $ty),*) $body
     };
-    resolved.write_point_features(cloud, points.norm, data, index, &mut scratch.row);
+}
+
+simd_dispatched! {
+    /// Copies the cloud into [`PackedPoints`] with RVT-2's coordinate scale.
+    fn pack_points / pack_points_portable(points: &mut PackedPoints, cloud: &PointCloud<Cube>) {
+        points.fill(cloud, coordinate_scale(cloud.xyz()));
+    }
+}
+
+simd_dispatched! {
+    /// Raster, splat and features of one view.
+    fn render_view / render_view_portable(
+        cloud: &PointCloud<Cube>,
+        points: &PackedPoints,
+        proj: &Projector,
+        splat: &Splat,
+        scratch: &mut ViewScratch,
+        data: &mut [f32],
+        index: &mut [u32],
+    ) {
+        rasterise(points, proj, &mut scratch.zbuf);
+        let n = proj.width * proj.height;
+        let resolved = SplattedView {
+            zbuf: &scratch.zbuf[..n],
+            splat,
+            width: proj.width,
+            height: proj.height,
+        };
+        resolved.write_point_features(cloud, points.norm, data, index, &mut scratch.row);
+    }
 }
 
 fn check_inputs(
@@ -227,7 +213,7 @@ mod tests {
     use super::*;
     use tvve_geom::{LookAtParams, Projection, SeededRng, cube_cameras};
 
-    /// Whatever path `render_view` dispatches to on this CPU, the portable path gives the same
+    /// Whatever path `render_view` picks on this CPU, the portable path gives the same
     /// images bit for bit.
     #[test]
     fn dispatched_and_portable_paths_agree() {
@@ -270,7 +256,7 @@ mod tests {
                 let (mut i1, mut i2) = (vec![0; n], vec![0; n]);
                 let (mut s1, mut s2) = (ViewScratch::default(), ViewScratch::default());
                 render_view(&cloud, &points, &proj, &splat, &mut s1, &mut d1, &mut i1);
-                render_view_body(&cloud, &points, &proj, &splat, &mut s2, &mut d2, &mut i2);
+                render_view_portable(&cloud, &points, &proj, &splat, &mut s2, &mut d2, &mut i2);
                 assert_eq!(i1, i2);
                 assert!(d1.iter().zip(&d2).all(|(a, b)| a.to_bits() == b.to_bits()));
                 assert!(i1.iter().any(|&i| i != u32::MAX));

@@ -1,25 +1,21 @@
 //! `tvve bench render`: the renderer against its peer, a vectorised NumPy z-buffer of the same
-//! job (`benches/peers/numpy_render.py`, embedded in the binary), measured in one invocation on
-//! one cloud. Also reports how the cost grows with the number of points and the cost of the
+//! job ([`tvve_render::numpy_peer`]), measured in one invocation on one cloud. Also reports how the cost grows with the number of points and the cost of the
 //! heatmap -> 3D search against the dense 224^3 grid.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 use tvve_geom::{Camera, Cube, PointCloud, SceneBounds, SeededRng, Similarity, cube_cameras};
+use tvve_render::numpy_peer::run_numpy_peer;
 use tvve_render::scene::tabletop_cloud;
 use tvve_render::{
-    FeatureImages, RenderOptions, Renderer, gt_heatmaps, most_likely_point,
-    most_likely_point_dense, peer_camera_layout,
+    FeatureImages, RenderOptions, Renderer, gt_heatmaps, most_likely_point, most_likely_point_dense,
 };
 
 use crate::cli::BenchRenderArgs;
 
-const PEER_SCRIPT: &str = include_str!("../../../../benches/peers/numpy_render.py");
 /// 4 cameras x 128^2, as RLBench's observation.
 const SENSOR_SIZE: usize = 128;
 
@@ -55,14 +51,7 @@ pub fn run(args: &BenchRenderArgs) -> Result<()> {
     let scaling = one_core.install(|| scaling(&cloud, &cameras, options, args.repeats))?;
     let heatmaps = heatmap_costs(args.size)?;
 
-    let peer = run_peer(
-        &args.python,
-        &cloud,
-        &cameras,
-        args.size,
-        args.repeats,
-        &rust_images,
-    );
+    let peer = run_peer(&args.python, &cloud, &cameras, args.repeats, &rust_images);
     let (numpy_ms, ratio, peer_info) = match peer {
         Ok((ms, info)) => {
             eprintln!(
@@ -207,91 +196,20 @@ fn run_peer(
     python: &str,
     cloud: &PointCloud<Cube>,
     cams: &[Camera],
-    size: usize,
     repeats: usize,
     rust: &FeatureImages,
 ) -> Result<(f64, Value)> {
-    let dir = std::env::temp_dir().join(format!("tvve-bench-render-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let result = peer_in(&dir, python, cloud, cams, size, repeats, rust);
-    let _ = std::fs::remove_dir_all(&dir);
-    result
-}
-
-fn peer_in(
-    dir: &Path,
-    python: &str,
-    cloud: &PointCloud<Cube>,
-    cams: &[Camera],
-    size: usize,
-    repeats: usize,
-    rust: &FeatureImages,
-) -> Result<(f64, Value)> {
-    let script = dir.join("numpy_render.py");
-    std::fs::write(&script, PEER_SCRIPT)?;
-    let cloud_file = dir.join("cloud.f32");
-    let cams_file = dir.join("cams.f32");
-    let out_file: PathBuf = dir.join("out.f32");
-    let flat: Vec<f32> = cloud
-        .xyz()
-        .iter()
-        .zip(cloud.rgb())
-        .flat_map(|(p, c)| p.iter().chain(c).copied())
-        .collect();
-    std::fs::write(&cloud_file, f32_bytes(&flat))?;
-    let cam_flat: Vec<f32> = cams.iter().flat_map(peer_camera_layout).collect();
-    std::fs::write(&cams_file, f32_bytes(&cam_flat))?;
-    let output = Command::new(python)
-        .arg(&script)
-        .args([
-            "--cloud".as_ref(),
-            cloud_file.as_os_str(),
-            "--cameras".as_ref(),
-            cams_file.as_os_str(),
-            "--out".as_ref(),
-            out_file.as_os_str(),
-        ])
-        .args([
-            "--size",
-            &size.to_string(),
-            "--repeats",
-            &repeats.to_string(),
-        ])
-        .output()
-        .with_context(|| format!("could not start {python:?} (is python3 installed?)"))?;
-    if !output.status.success() {
-        bail!(
-            "{python} numpy_render.py failed (is numpy installed?): {}",
-            String::from_utf8_lossy(&output.stderr).trim()
-        );
-    }
-    let report: Value =
-        serde_json::from_slice(&output.stdout).context("numpy peer printed no JSON")?;
-    let ms = report["ms_median"]
-        .as_f64()
-        .context("numpy peer: no ms_median")?;
-    let theirs = read_f32(&std::fs::read(&out_file)?);
+    let peer = run_numpy_peer(python, cloud, cams, repeats, 3)?;
     let ours = rust.data();
     let differing = ours
         .iter()
-        .zip(&theirs)
+        .zip(&peer.images)
         .filter(|(a, b)| (*a - *b).abs() > 1e-5)
         .count();
     let parity = json!({
-        "numpy": report["numpy"],
-        "values_compared": ours.len().min(theirs.len()),
-        "values_differing": differing + ours.len().abs_diff(theirs.len()),
+        "numpy": peer.numpy_version,
+        "values_compared": ours.len().min(peer.images.len()),
+        "values_differing": differing + ours.len().abs_diff(peer.images.len()),
     });
-    Ok((ms, parity))
-}
-
-fn f32_bytes(v: &[f32]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
-
-fn read_f32(bytes: &[u8]) -> Vec<f32> {
-    bytes
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect()
+    Ok((peer.ms_median, parity))
 }
