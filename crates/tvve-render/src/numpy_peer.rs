@@ -31,7 +31,7 @@ pub struct PeerRun {
 #[non_exhaustive]
 pub enum PeerError {
     /// A temporary file could not be written or read.
-    #[error("numpy peer: {path}: {source}")]
+    #[error("numpy peer: {}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -39,7 +39,7 @@ pub enum PeerError {
         source: std::io::Error,
     },
     /// The interpreter could not be started.
-    #[error("could not start {python:?} (is python3 installed?): {source}")]
+    #[error("could not start {python:?} (is python3 installed?)")]
     Spawn {
         /// The interpreter asked for.
         python: String,

@@ -42,7 +42,7 @@ pub enum PlyFormat {
 #[non_exhaustive]
 pub enum PlyError {
     /// Opening, reading, writing or renaming the file failed.
-    #[error("i/o error on {}: {source}", path.display())]
+    #[error("i/o error on {}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
