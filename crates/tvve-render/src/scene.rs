@@ -3,8 +3,8 @@
 //! [`Camera::depth_to_points`]). It is the fixture of the render demo, the benchmark and tests:
 //! no third-party data, deterministic for a seed.
 
-use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
-use tvve_geom::{Camera, GeomError, PointCloud, SeededRng, World, look_at};
+use nalgebra::Vector3;
+use tvve_geom::{Camera, GeomError, PointCloud, SeededRng, World, rlbench_camera_rig};
 
 /// One RGB-D image of the scene.
 #[derive(Debug, Clone)]
@@ -95,6 +95,20 @@ impl TabletopScene {
             });
         }
         TabletopScene { shapes }
+    }
+
+    /// The bare table (top at [`TABLE_TOP_Z`]) with one box of half sides `half` standing at
+    /// `(x, y)`: a scene whose geometry tests can check exactly.
+    pub fn table_and_box(x: f64, y: f64, half: [f64; 3], rgb: [f64; 3]) -> Self {
+        let mut scene = Self::new(0);
+        scene.shapes.truncate(3);
+        scene.shapes.push(Shape::Cuboid {
+            lo: Vector3::new(x - half[0], y - half[1], TABLE_TOP_Z),
+            hi: Vector3::new(x + half[0], y + half[1], TABLE_TOP_Z + 2.0 * half[2]),
+            rgb,
+            checker: false,
+        });
+        scene
     }
 
     /// Casts one ray per pixel of `camera`.
@@ -211,35 +225,12 @@ fn plane_hit(origin: f64, dir: f64, at: f64) -> Option<f64> {
     (t > 1e-9).then_some(t)
 }
 
-/// Four RLBench-like cameras (front, left_shoulder, right_shoulder, overhead; 40 degree field of
-/// view, RLBench's positions), calibrated in the PyRep convention and converted by
-/// [`Camera::from_pyrep`], as real RLBench data is.
+/// RLBench's four static cameras ([`rlbench_camera_rig`]) as cameras, converted from their
+/// PyRep calibration by [`Camera::from_pyrep`] as real RLBench data is.
 pub fn rlbench_like_cameras(size: usize) -> Result<Vec<(&'static str, Camera)>, GeomError> {
-    let target = Vector3::new(0.25, 0.0, TABLE_TOP_Z);
-    let rigs = [
-        ("front", Vector3::new(1.35, 0.0, 1.58)),
-        ("left_shoulder", Vector3::new(-0.175, 0.2, 1.98)),
-        ("right_shoulder", Vector3::new(-0.175, -0.2, 1.98)),
-        ("overhead", Vector3::new(-0.175, 0.0, 2.43)),
-    ];
-    let f = -(size as f64 / 2.0) / 20f64.to_radians().tan();
-    let k = Matrix3::new(
-        f,
-        0.0,
-        size as f64 / 2.0,
-        0.0,
-        f,
-        size as f64 / 2.0,
-        0.0,
-        0.0,
-        1.0,
-    );
-    rigs.iter()
-        .map(|&(name, eye)| {
-            let cv = look_at(eye, target, Vector3::z())?.to_matrix4();
-            let pyrep = cv * Matrix4::from_diagonal(&Vector4::new(-1.0, -1.0, 1.0, 1.0));
-            Ok((name, Camera::from_pyrep(&k, &pyrep, size, size)?))
-        })
+    rlbench_camera_rig(size)?
+        .into_iter()
+        .map(|(name, c)| Ok((name, c.camera(size, size)?)))
         .collect()
 }
 

@@ -22,6 +22,112 @@ pub enum Command {
     /// Benchmarks against the named peers, measured in the same run.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// RLBench-format demonstrations: inspect, keyframes, point clouds, sample caches.
+    #[command(subcommand)]
+    Data(DataCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum DataCommand {
+    /// Check a dataset (either RLBench layout) and summarise it per task. Problems are reported
+    /// per episode; the exit status is non-zero if there were any.
+    Inspect(DataInspectArgs),
+    /// The keyframes of one episode (PerAct's keypoint_discovery).
+    Keyframes(DataKeyframesArgs),
+    /// Write one frame's fused world point cloud as a PLY file.
+    Pointcloud(DataPointcloudArgs),
+    /// Decode every episode into training samples once and write a memory-mapped sample cache
+    /// per task; prints the PNG-decode and cache-load times.
+    Cache(DataCacheArgs),
+    /// Write synthetic RLBench-format episodes (a scripted pick-and-place of a box on a table,
+    /// seen by RLBench's four static cameras), for trying the other data commands.
+    Synth(DataSynthArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct DataInspectArgs {
+    /// Dataset root (any folder above the episodes, or an episode folder).
+    pub dir: PathBuf,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Decode every image (default: the first and last frame of every camera).
+    #[arg(long)]
+    pub deep: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct DataKeyframesArgs {
+    /// The episode folder (holding low_dim_obs.pkl).
+    pub episode: PathBuf,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct DataPointcloudArgs {
+    /// The episode folder.
+    pub episode: PathBuf,
+    /// Frame index.
+    #[arg(long)]
+    pub frame: usize,
+    /// Output PLY (binary little-endian).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Cameras to fuse, comma-separated (default: all in the episode).
+    #[arg(long, value_delimiter = ',')]
+    pub cameras: Vec<String>,
+    /// Crop to bounds: `none`, `rlbench` or `x0,y0,z0,x1,y1,z1`.
+    #[arg(long, default_value = "none")]
+    pub bounds: String,
+}
+
+#[derive(Debug, Args)]
+pub struct DataCacheArgs {
+    /// Dataset root.
+    pub dir: PathBuf,
+    /// Output cache file (one task: the dataset's only one, or `--task`).
+    #[arg(long, conflicts_with = "out_dir", required_unless_present = "out_dir")]
+    pub out: Option<PathBuf>,
+    /// Write one `<task>.tvvecache` per task into this folder instead.
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// Only this task.
+    #[arg(long)]
+    pub task: Option<String>,
+    /// Which frame's ignore_collisions labels the action into a keyframe.
+    #[arg(long, value_enum, default_value_t = CollisionFrameArg::BeforeKeyframe)]
+    pub collision_frame: CollisionFrameArg,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CollisionFrameArg {
+    /// The frame before the keyframe: the flag of the motion into it (PerAct; RVT issue 91).
+    BeforeKeyframe,
+    /// The keyframe itself (ARP).
+    AtKeyframe,
+    /// The observation frame.
+    AtObservation,
+}
+
+#[derive(Debug, Args)]
+pub struct DataSynthArgs {
+    /// Output dataset root (PerAct layout: ROOT/synthetic_pick/all_variations/episodes/episodeN).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Number of episodes.
+    #[arg(long, default_value_t = 2)]
+    pub episodes: usize,
+    /// Seed of box positions and colours.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Camera image size in pixels (RLBench: 128).
+    #[arg(long, default_value_t = 128)]
+    pub size: usize,
 }
 
 #[derive(Debug, Args)]

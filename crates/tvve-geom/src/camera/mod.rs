@@ -6,7 +6,9 @@ mod camera;
 mod cube;
 mod lookat;
 mod pinhole;
+mod rlbench;
 
 pub use camera::{Camera, ImagePoint, Projection};
 pub use cube::{CubeView, DEFAULT_VIEW_SIZE, cube_cameras};
 pub use lookat::{LookAtParams, UP_PARALLEL_EPS, look_at};
+pub use rlbench::{CameraCalibration, rlbench_camera_rig};

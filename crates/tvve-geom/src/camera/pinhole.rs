@@ -7,7 +7,7 @@
 //! are OpenCV's with x and y negated, and its pixel index is the coordinate itself (no half-pixel
 //! centre). [`Camera::from_pyrep`] turns that into our convention without changing any geometry.
 
-use nalgebra::{Matrix3, Matrix4};
+use nalgebra::{Matrix3, Matrix4, Vector3};
 
 use super::{Camera, Projection};
 use crate::{GeomError, PointCloud, Pose, World};
@@ -64,20 +64,28 @@ impl Camera {
                 got: rgb.len(),
             });
         }
+        // `unproject` per pixel, with the pose and the pixel affine hoisted out of the loop.
+        let r = self.camera_to_world().rotation.to_matrix();
+        let t = self.camera_to_world().translation;
+        let (ax, bx, ay, by) = self.pixel_affine();
+        let perspective = self.is_perspective();
         let mut cloud = PointCloud::with_capacity(n);
         for row in 0..self.height() {
+            let ty = (row as f64 + 0.5 - by) / ay;
             for col in 0..self.width() {
                 let i = row * self.width() + col;
                 let d = depth[i] as f64;
-                let p = self.unproject(col as f64 + 0.5, row as f64 + 0.5, d);
-                let c = &rgb[3 * i..3 * i + 3];
+                let tx = (col as f64 + 0.5 - bx) / ax;
+                let c = if perspective {
+                    Vector3::new(tx * d, ty * d, d)
+                } else {
+                    Vector3::new(tx, ty, d)
+                };
+                let p = r * c + t;
+                let px = &rgb[3 * i..3 * i + 3];
                 cloud.push(
                     [p.x as f32, p.y as f32, p.z as f32],
-                    [
-                        c[0] as f32 / 255.0,
-                        c[1] as f32 / 255.0,
-                        c[2] as f32 / 255.0,
-                    ],
+                    [px[0] as f32 / 255.0, px[1] as f32 / 255.0, px[2] as f32 / 255.0],
                 );
             }
         }

@@ -46,6 +46,12 @@ impl<F: Frame> PointCloud<F> {
         }
     }
 
+    /// Removes every point, keeping the allocation (for buffers reused across samples).
+    pub fn clear(&mut self) {
+        self.xyz.clear();
+        self.rgb.clear();
+    }
+
     /// Appends one point.
     pub fn push(&mut self, xyz: [f32; 3], rgb: [f32; 3]) {
         self.xyz.push(xyz);

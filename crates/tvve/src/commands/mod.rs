@@ -1,16 +1,22 @@
 //! One function per subcommand; each converts clap arguments into library calls.
 
 mod bench_render;
+mod data;
 mod render;
 
 use anyhow::Result;
 
-use crate::cli::{BenchCommand, Cli, Command};
+use crate::cli::{BenchCommand, Cli, Command, DataCommand};
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render::run(&args),
         Command::Bench(BenchCommand::Render(args)) => bench_render::run(&args),
+        Command::Data(DataCommand::Inspect(args)) => data::inspect(&args),
+        Command::Data(DataCommand::Keyframes(args)) => data::keyframes(&args),
+        Command::Data(DataCommand::Pointcloud(args)) => data::pointcloud(&args),
+        Command::Data(DataCommand::Cache(args)) => data::cache(&args),
+        Command::Data(DataCommand::Synth(args)) => data::synth(&args),
     }
 }

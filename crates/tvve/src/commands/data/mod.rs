@@ -1,0 +1,58 @@
+//! `tvve data ...`: the RLBench-format commands over `tvve-data`.
+
+mod cache;
+mod inspect;
+mod synth;
+
+use anyhow::{Context, Result};
+use serde_json::json;
+use tvve_data::{Episode, episode_keyframes};
+use tvve_geom::{PlyFormat, SceneBounds, write_ply};
+
+use crate::cli::{DataKeyframesArgs, DataPointcloudArgs};
+
+pub use cache::cache;
+pub use inspect::inspect;
+pub use synth::synth;
+
+/// `tvve data keyframes EPISODE [--json]`.
+pub fn keyframes(args: &DataKeyframesArgs) -> Result<()> {
+    let episode = Episode::open(&args.episode)?;
+    let keyframes = episode_keyframes(&episode);
+    if args.json {
+        println!("{}", json!({"keyframes": keyframes, "frames": episode.frames()}));
+    } else {
+        eprintln!("{} frames, {} keyframes: {keyframes:?}", episode.frames(), keyframes.len());
+    }
+    Ok(())
+}
+
+/// `tvve data pointcloud EPISODE --frame N --out FILE.ply [--cameras ...] [--bounds ...]`.
+pub fn pointcloud(args: &DataPointcloudArgs) -> Result<()> {
+    let episode = Episode::open(&args.episode)?;
+    if args.frame >= episode.frames() {
+        anyhow::bail!("--frame {}: the episode has frames 0..{}", args.frame, episode.frames());
+    }
+    let mut cloud = episode.point_cloud(args.frame, &args.cameras)?;
+    let total = cloud.len();
+    let bounds = match args.bounds.as_str() {
+        "none" => None,
+        "rlbench" => Some(SceneBounds::RLBENCH),
+        other => {
+            let v: Vec<f64> = other
+                .split(',')
+                .map(|t| t.trim().parse::<f64>().with_context(|| format!("--bounds: {t:?} is not a number")))
+                .collect::<Result<_>>()?;
+            let flat: [f64; 6] = v
+                .try_into()
+                .map_err(|_| anyhow::anyhow!("--bounds {other:?}: expected none, rlbench or 6 numbers"))?;
+            Some(SceneBounds::from_flat(flat)?)
+        }
+    };
+    if let Some(b) = bounds {
+        cloud.crop(&b).context("--bounds")?;
+    }
+    write_ply(&args.out, &cloud, PlyFormat::BinaryLittleEndian)?;
+    eprintln!("frame {}: {} points ({} before cropping) -> {}", args.frame, cloud.len(), total, args.out.display());
+    Ok(())
+}
