@@ -15,8 +15,8 @@ use std::path::{Path, PathBuf};
 
 use memmap2::Mmap;
 
-use crate::sample::{TargetAction, TrainingSample};
 use crate::DataError;
+use crate::sample::{TargetAction, TrainingSample};
 
 const MAGIC: &[u8; 8] = b"TVVESMPL";
 const VERSION: u32 = 2;
@@ -76,17 +76,24 @@ impl SampleCache {
         let word = |at: usize| u64::from_le_bytes(map[at..at + 8].try_into().expect("8 bytes"));
         let version = u32::from_le_bytes(map[8..12].try_into().expect("4 bytes"));
         if version != VERSION {
-            return Err(bad(format!("cache version {version}, this build reads {VERSION}: rebuild it with `tvve data cache`")));
+            return Err(bad(format!(
+                "cache version {version}, this build reads {VERSION}: rebuild it with `tvve data cache`"
+            )));
         }
         let count = u32::from_le_bytes(map[12..16].try_into().expect("4 bytes")) as usize;
         let (len, sum) = (word(16), word(24));
         let payload = &map[HEADER..];
         if payload.len() as u64 != len || 8 * count > payload.len() {
-            return Err(bad(format!("truncated: header says {len} payload bytes, file has {}", payload.len())));
+            return Err(bad(format!(
+                "truncated: header says {len} payload bytes, file has {}",
+                payload.len()
+            )));
         }
         let table = &payload[..8 * count];
         if checksum(table) != sum {
-            return Err(bad("checksum mismatch in the sample index: the file is corrupt".into()));
+            return Err(bad(
+                "checksum mismatch in the sample index: the file is corrupt".into(),
+            ));
         }
         let offsets = table
             .chunks_exact(8)
@@ -131,14 +138,19 @@ impl SampleCache {
             bytes: self.map[HEADER..].get(start..).unwrap_or(&[]),
         };
         let (len, sum) = (r.u64(), r.u64());
-        let body = len.zip(sum).and_then(|(len, sum)| Some((r.take(len as usize)?, sum)));
+        let body = len
+            .zip(sum)
+            .and_then(|(len, sum)| Some((r.take(len as usize)?, sum)));
         let Some((body, sum)) = body else {
             return Err(bad(format!("sample {i} is truncated")));
         };
         if checksum(body) != sum {
-            return Err(bad(format!("sample {i}: checksum mismatch, the file is corrupt")));
+            return Err(bad(format!(
+                "sample {i}: checksum mismatch, the file is corrupt"
+            )));
         }
-        decode_sample(&mut Reader { bytes: body }, sample).ok_or_else(|| bad(format!("sample {i} is malformed")))
+        decode_sample(&mut Reader { bytes: body }, sample)
+            .ok_or_else(|| bad(format!("sample {i} is malformed")))
     }
 
     /// Decodes every sample.
@@ -161,12 +173,19 @@ fn encode_sample(s: &TrainingSample, out: &mut Vec<u8>) {
     }
     out.extend_from_slice(&(s.frame as u32).to_le_bytes());
     out.extend_from_slice(&(s.keyframe as u32).to_le_bytes());
-    s.proprio.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
-    s.action.to_vector().iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+    s.proprio
+        .iter()
+        .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+    s.action
+        .to_vector()
+        .iter()
+        .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
     let xyz = s.cloud.xyz();
     out.extend_from_slice(&(xyz.len() as u32).to_le_bytes());
     let (lo, step) = quantiser(xyz);
-    lo.iter().chain(&step).for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+    lo.iter()
+        .chain(&step)
+        .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
     for p in xyz {
         for a in 0..3 {
             let q = ((p[a] - lo[a]) / step[a]).round().clamp(0.0, LEVELS) as u16;
@@ -230,7 +249,8 @@ impl<'a> Reader<'a> {
     }
     fn string(&mut self) -> Option<String> {
         let n = self.u32()? as usize;
-        self.take(n).map(|b| String::from_utf8_lossy(b).into_owned())
+        self.take(n)
+            .map(|b| String::from_utf8_lossy(b).into_owned())
     }
 }
 
@@ -266,8 +286,16 @@ fn decode_sample(r: &mut Reader, s: &mut TrainingSample) -> Option<()> {
     for (p, c) in xyz.chunks_exact(6).zip(rgb.chunks_exact(3)) {
         let q = |a: usize| u16::from_le_bytes([p[2 * a], p[2 * a + 1]]) as f32;
         s.cloud.push(
-            [lo[0] + q(0) * step[0], lo[1] + q(1) * step[1], lo[2] + q(2) * step[2]],
-            [unit[c[0] as usize], unit[c[1] as usize], unit[c[2] as usize]],
+            [
+                lo[0] + q(0) * step[0],
+                lo[1] + q(1) * step[1],
+                lo[2] + q(2) * step[2],
+            ],
+            [
+                unit[c[0] as usize],
+                unit[c[1] as usize],
+                unit[c[2] as usize],
+            ],
         );
     }
     Some(())
@@ -280,7 +308,9 @@ fn checksum(bytes: &[u8]) -> u64 {
     let mut h = 0xCBF2_9CE4_8422_2325u64 ^ bytes.len() as u64;
     let mut words = bytes.chunks_exact(8);
     for w in &mut words {
-        h = (h ^ u64::from_le_bytes(w.try_into().expect("8 bytes"))).wrapping_mul(K).rotate_left(29);
+        h = (h ^ u64::from_le_bytes(w.try_into().expect("8 bytes")))
+            .wrapping_mul(K)
+            .rotate_left(29);
     }
     for &b in words.remainder() {
         h = (h ^ b as u64).wrapping_mul(K).rotate_left(29);
@@ -299,7 +329,11 @@ mod tests {
             instructions: vec!["close the red jar".into(), "screw the lid on".into()],
             frame: 4,
             keyframe: 9,
-            cloud: tvve_geom::PointCloud::new((0..n).map(|i| [i as f32, 0.5, -1.0]).collect(), vec![[0.2, 0.4, 1.0]; n]).unwrap(),
+            cloud: tvve_geom::PointCloud::new(
+                (0..n).map(|i| [i as f32, 0.5, -1.0]).collect(),
+                vec![[0.2, 0.4, 1.0]; n],
+            )
+            .unwrap(),
             proprio: [1.0, 0.04, 0.039],
             action: TargetAction {
                 position: [0.1, -0.2, 0.9],
@@ -324,10 +358,16 @@ mod tests {
             // Quantised to 1/65535 of each axis' extent (x spans n - 1 here; y, z are flat).
             let tol = (b.cloud.len().max(2) - 1) as f32 / 65535.0 * 0.5 + 1e-4;
             for (pa, pb) in a.cloud.xyz().iter().zip(b.cloud.xyz()) {
-                assert!((0..3).all(|k| (pa[k] - pb[k]).abs() <= tol), "{pa:?} vs {pb:?}");
+                assert!(
+                    (0..3).all(|k| (pa[k] - pb[k]).abs() <= tol),
+                    "{pa:?} vs {pb:?}"
+                );
             }
             assert_eq!(a.cloud.len(), b.cloud.len());
-            assert_eq!((&a.task, a.variation, &a.instructions, a.frame, a.keyframe), (&b.task, b.variation, &b.instructions, b.frame, b.keyframe));
+            assert_eq!(
+                (&a.task, a.variation, &a.instructions, a.frame, a.keyframe),
+                (&b.task, b.variation, &b.instructions, b.frame, b.keyframe)
+            );
             assert_eq!((a.proprio, a.action), (b.proprio, b.action));
             for (ca, cb) in a.cloud.rgb().iter().zip(b.cloud.rgb()) {
                 assert!((ca[1] - cb[1]).abs() <= 0.5 / 255.0 + 1e-6);
@@ -343,12 +383,21 @@ mod tests {
         let cache = SampleCache::open(&path).unwrap();
         assert!(cache.get(0).is_ok());
         let err = cache.get(2).unwrap_err().to_string();
-        assert!(err.contains("sample 2") && err.contains("checksum"), "{err}");
+        assert!(
+            err.contains("sample 2") && err.contains("checksum"),
+            "{err}"
+        );
         drop(cache);
         std::fs::write(&path, &bytes[..40]).unwrap();
         assert!(SampleCache::open(&path).is_err());
         std::fs::write(&path, b"hello").unwrap();
-        assert!(SampleCache::open(&path).err().unwrap().to_string().contains("not a tvve sample cache"));
+        assert!(
+            SampleCache::open(&path)
+                .err()
+                .unwrap()
+                .to_string()
+                .contains("not a tvve sample cache")
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -12,7 +12,9 @@ pub const DEPTH_SCALE: f64 = 16_777_215.0;
 pub fn encode_depth(metres: f32, near: f64, far: f64) -> [u8; 3] {
     let m = if metres.is_nan() { far } else { metres as f64 };
     let normalised = (m - near) / (far - near);
-    let v = (normalised * DEPTH_SCALE + 0.5).floor().clamp(0.0, DEPTH_SCALE) as u32;
+    let v = (normalised * DEPTH_SCALE + 0.5)
+        .floor()
+        .clamp(0.0, DEPTH_SCALE) as u32;
     [(v >> 16) as u8, (v >> 8) as u8, v as u8]
 }
 

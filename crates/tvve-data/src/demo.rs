@@ -19,7 +19,13 @@ use crate::DataError;
 use crate::pickle::{NdArray, Value};
 
 /// RLBench's camera names, in the order of `Observation.__init__`.
-pub const CAMERA_NAMES: [&str; 5] = ["left_shoulder", "right_shoulder", "overhead", "wrist", "front"];
+pub const CAMERA_NAMES: [&str; 5] = [
+    "left_shoulder",
+    "right_shoulder",
+    "overhead",
+    "wrist",
+    "front",
+];
 
 /// One frame of low-dimensional state.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -69,10 +75,18 @@ impl Demo {
     /// Reads a `Demo` from an unpickled value; `path` names the file in errors.
     pub fn from_value(value: &Value, path: &Path) -> Result<Demo, DataError> {
         let Value::Object { name, state, .. } = value else {
-            return Err(DataError::field(path, "<root>", format!("expected a Demo object, got {}", value.type_name())));
+            return Err(DataError::field(
+                path,
+                "<root>",
+                format!("expected a Demo object, got {}", value.type_name()),
+            ));
         };
         if name != "Demo" {
-            return Err(DataError::field(path, "<root>", format!("expected a Demo object, got {name}")));
+            return Err(DataError::field(
+                path,
+                "<root>",
+                format!("expected a Demo object, got {name}"),
+            ));
         }
         let mut demo = Demo {
             random_seed: Value::None,
@@ -83,7 +97,13 @@ impl Demo {
                 "_observations" => {
                     let list = match v {
                         Value::List(l) | Value::Tuple(l) => l,
-                        other => return Err(DataError::field(path, "_observations", format!("expected a list, got {}", other.type_name()))),
+                        other => {
+                            return Err(DataError::field(
+                                path,
+                                "_observations",
+                                format!("expected a list, got {}", other.type_name()),
+                            ));
+                        }
                     };
                     demo.observations = list
                         .iter()
@@ -92,7 +112,9 @@ impl Demo {
                         .collect::<Result<_, _>>()?;
                 }
                 "random_seed" => demo.random_seed = v.clone(),
-                "variation_number" => demo.variation_number = Some(int(v, path, "variation_number")?),
+                "variation_number" => {
+                    demo.variation_number = Some(int(v, path, "variation_number")?)
+                }
                 _ => demo.extra.push((key.clone(), v.clone())),
             }
         }
@@ -105,7 +127,15 @@ impl Demo {
     /// The pickle value of this demo: a `rlbench.demo.Demo` instance.
     pub fn to_value(&self) -> Value {
         let mut state = vec![
-            ("_observations".to_string(), Value::List(self.observations.iter().map(Observation::to_value).collect())),
+            (
+                "_observations".to_string(),
+                Value::List(
+                    self.observations
+                        .iter()
+                        .map(Observation::to_value)
+                        .collect(),
+                ),
+            ),
             ("random_seed".to_string(), self.random_seed.clone()),
         ];
         if let Some(v) = self.variation_number {
@@ -124,19 +154,38 @@ impl Observation {
     fn from_value(value: &Value, path: &Path, index: usize) -> Result<Observation, DataError> {
         let field = |name: &str| format!("observation {index} {name}");
         let Value::Object { name, state, .. } = value else {
-            return Err(DataError::field(path, field("<object>"), format!("expected an Observation, got {}", value.type_name())));
+            return Err(DataError::field(
+                path,
+                field("<object>"),
+                format!("expected an Observation, got {}", value.type_name()),
+            ));
         };
         if name != "Observation" {
-            return Err(DataError::field(path, field("<object>"), format!("expected an Observation, got {name}")));
+            return Err(DataError::field(
+                path,
+                field("<object>"),
+                format!("expected an Observation, got {name}"),
+            ));
         }
-        let get = |key: &str| state.iter().find(|(k, _)| k == key).map(|(_, v)| v).filter(|v| !matches!(v, Value::None));
-        let required = |key: &str| get(key).ok_or_else(|| DataError::field(path, field(key), "missing"));
+        let get = |key: &str| {
+            state
+                .iter()
+                .find(|(k, _)| k == key)
+                .map(|(_, v)| v)
+                .filter(|v| !matches!(v, Value::None))
+        };
+        let required =
+            |key: &str| get(key).ok_or_else(|| DataError::field(path, field(key), "missing"));
         let numbers = |key: &str, v: &Value| numbers(v, path, &field(key));
         let optional = |key: &str| get(key).map(|v| numbers(key, v)).transpose();
         let fixed = |key: &str, v: &Value, n: usize| -> Result<Vec<f64>, DataError> {
             let got = numbers(key, v)?;
             if got.len() != n {
-                return Err(DataError::field(path, field(key), format!("expected {n} numbers, got {}", got.len())));
+                return Err(DataError::field(
+                    path,
+                    field(key),
+                    format!("expected {n} numbers, got {}", got.len()),
+                ));
             }
             Ok(got)
         };
@@ -148,7 +197,9 @@ impl Observation {
             gripper_open: scalar(required("gripper_open")?, path, &field("gripper_open"))?,
             gripper_pose: pose.try_into().expect("checked length"),
             gripper_matrix: get("gripper_matrix")
-                .map(|v| fixed("gripper_matrix", v, 16).map(|m| m.try_into().expect("checked length")))
+                .map(|v| {
+                    fixed("gripper_matrix", v, 16).map(|m| m.try_into().expect("checked length"))
+                })
                 .transpose()?,
             gripper_joint_positions: get("gripper_joint_positions")
                 .map(|v| fixed("gripper_joint_positions", v, 2).map(|m| [m[0], m[1]]))
@@ -167,7 +218,8 @@ impl Observation {
     }
 
     fn to_value(&self) -> Value {
-        let arr = |v: &[f64]| Value::Array(NdArray::from_f64(vec![v.len()], v).expect("shape matches"));
+        let arr =
+            |v: &[f64]| Value::Array(NdArray::from_f64(vec![v.len()], v).expect("shape matches"));
         let opt = |v: &Option<Vec<f64>>| v.as_deref().map_or(Value::None, arr);
         let mut state: Vec<(String, Value)> = Vec::new();
         for cam in CAMERA_NAMES {
@@ -183,26 +235,54 @@ impl Observation {
             ("gripper_pose".to_string(), arr(&self.gripper_pose)),
             (
                 "gripper_matrix".to_string(),
-                self.gripper_matrix.map_or(Value::None, |m| Value::Array(NdArray::from_f64(vec![4, 4], &m).expect("16 values"))),
+                self.gripper_matrix.map_or(Value::None, |m| {
+                    Value::Array(NdArray::from_f64(vec![4, 4], &m).expect("16 values"))
+                }),
             ),
-            ("gripper_joint_positions".to_string(), self.gripper_joint_positions.map_or(Value::None, |v| arr(&v))),
-            ("gripper_touch_forces".to_string(), opt(&self.gripper_touch_forces)),
-            ("task_low_dim_state".to_string(), opt(&self.task_low_dim_state)),
+            (
+                "gripper_joint_positions".to_string(),
+                self.gripper_joint_positions
+                    .map_or(Value::None, |v| arr(&v)),
+            ),
+            (
+                "gripper_touch_forces".to_string(),
+                opt(&self.gripper_touch_forces),
+            ),
+            (
+                "task_low_dim_state".to_string(),
+                opt(&self.task_low_dim_state),
+            ),
         ]);
         if let Some(ic) = self.ignore_collisions {
             let flag = if ic { 1.0 } else { 0.0 };
-            state.push(("ignore_collisions".to_string(), Value::Array(NdArray::from_f64(vec![], &[flag]).expect("0-d"))));
+            state.push((
+                "ignore_collisions".to_string(),
+                Value::Array(NdArray::from_f64(vec![], &[flag]).expect("0-d")),
+            ));
         }
         let mut misc: Vec<(Value, Value)> = Vec::new();
         for (cam, c) in &self.cameras {
             let m4: Vec<f64> = (0..16).map(|i| c.extrinsics[(i / 4, i % 4)]).collect();
             let m3: Vec<f64> = (0..9).map(|i| c.intrinsics[(i / 3, i % 3)]).collect();
-            misc.push((Value::Str(format!("{cam}_camera_extrinsics")), Value::Array(NdArray::from_f64(vec![4, 4], &m4).expect("16"))));
-            misc.push((Value::Str(format!("{cam}_camera_intrinsics")), Value::Array(NdArray::from_f64(vec![3, 3], &m3).expect("9"))));
-            misc.push((Value::Str(format!("{cam}_camera_near")), Value::Float(c.near)));
+            misc.push((
+                Value::Str(format!("{cam}_camera_extrinsics")),
+                Value::Array(NdArray::from_f64(vec![4, 4], &m4).expect("16")),
+            ));
+            misc.push((
+                Value::Str(format!("{cam}_camera_intrinsics")),
+                Value::Array(NdArray::from_f64(vec![3, 3], &m3).expect("9")),
+            ));
+            misc.push((
+                Value::Str(format!("{cam}_camera_near")),
+                Value::Float(c.near),
+            ));
             misc.push((Value::Str(format!("{cam}_camera_far")), Value::Float(c.far)));
         }
-        misc.extend(self.misc_extra.iter().map(|(k, v)| (Value::Str(k.clone()), v.clone())));
+        misc.extend(
+            self.misc_extra
+                .iter()
+                .map(|(k, v)| (Value::Str(k.clone()), v.clone())),
+        );
         state.push(("misc".to_string(), Value::Dict(misc)));
         Value::Object {
             module: "rlbench.backend.observation".into(),
@@ -213,12 +293,26 @@ impl Observation {
 }
 
 /// The `misc` keys of a camera's calibration, after `<camera>`.
-const CALIBRATION_SUFFIXES: [&str; 4] = ["_camera_extrinsics", "_camera_intrinsics", "_camera_near", "_camera_far"];
+const CALIBRATION_SUFFIXES: [&str; 4] = [
+    "_camera_extrinsics",
+    "_camera_intrinsics",
+    "_camera_near",
+    "_camera_far",
+];
 
 /// Splits `misc` into per-camera calibrations and the rest.
-fn read_misc(misc: &Value, path: &Path, field: &str, obs: &mut Observation) -> Result<(), DataError> {
+fn read_misc(
+    misc: &Value,
+    path: &Path,
+    field: &str,
+    obs: &mut Observation,
+) -> Result<(), DataError> {
     let Value::Dict(entries) = misc else {
-        return Err(DataError::field(path, field, format!("expected a dict, got {}", misc.type_name())));
+        return Err(DataError::field(
+            path,
+            field,
+            format!("expected a dict, got {}", misc.type_name()),
+        ));
     };
     let mut parts: BTreeMap<String, [Option<&Value>; 4]> = BTreeMap::new();
     for (k, v) in entries {
@@ -231,19 +325,41 @@ fn read_misc(misc: &Value, path: &Path, field: &str, obs: &mut Observation) -> R
             .enumerate()
             .find_map(|(i, suffix)| key.strip_suffix(suffix).map(|cam| (i, cam)));
         match slot {
-            Some((i, cam)) if CAMERA_NAMES.contains(&cam) => parts.entry(cam.to_string()).or_default()[i] = Some(v),
+            Some((i, cam)) if CAMERA_NAMES.contains(&cam) => {
+                parts.entry(cam.to_string()).or_default()[i] = Some(v)
+            }
             _ => obs.misc_extra.push((key.clone(), v.clone())),
         }
     }
     for (cam, [e, k, n, f]) in parts {
         let name = |what: &str| format!("{field} {cam}_camera_{what}");
-        fn need<'v>(v: Option<&'v Value>, path: &Path, field: String) -> Result<&'v Value, DataError> {
+        fn need<'v>(
+            v: Option<&'v Value>,
+            path: &Path,
+            field: String,
+        ) -> Result<&'v Value, DataError> {
             v.ok_or_else(|| DataError::field(path, field, "missing"))
         }
-        let e = numbers(need(e, path, name("extrinsics"))?, path, &name("extrinsics"))?;
-        let k = numbers(need(k, path, name("intrinsics"))?, path, &name("intrinsics"))?;
+        let e = numbers(
+            need(e, path, name("extrinsics"))?,
+            path,
+            &name("extrinsics"),
+        )?;
+        let k = numbers(
+            need(k, path, name("intrinsics"))?,
+            path,
+            &name("intrinsics"),
+        )?;
         if e.len() != 16 || k.len() != 9 {
-            return Err(DataError::field(path, name("extrinsics/intrinsics"), format!("expected 4x4 and 3x3, got {} and {} numbers", e.len(), k.len())));
+            return Err(DataError::field(
+                path,
+                name("extrinsics/intrinsics"),
+                format!(
+                    "expected 4x4 and 3x3, got {} and {} numbers",
+                    e.len(),
+                    k.len()
+                ),
+            ));
         }
         obs.cameras.insert(
             cam.clone(),
@@ -262,14 +378,26 @@ fn read_misc(misc: &Value, path: &Path, field: &str, obs: &mut Observation) -> R
 fn numbers(v: &Value, path: &Path, field: &str) -> Result<Vec<f64>, DataError> {
     match v {
         Value::Array(a) => Ok(a.to_f64_vec()),
-        Value::List(items) | Value::Tuple(items) => items.iter().map(|x| scalar(x, path, field)).collect(),
-        other => Err(DataError::field(path, field, format!("expected numbers, got {}", other.type_name()))),
+        Value::List(items) | Value::Tuple(items) => {
+            items.iter().map(|x| scalar(x, path, field)).collect()
+        }
+        other => Err(DataError::field(
+            path,
+            field,
+            format!("expected numbers, got {}", other.type_name()),
+        )),
     }
 }
 
 /// A number: int, float, bool, or a one-element array.
 fn scalar(v: &Value, path: &Path, field: &str) -> Result<f64, DataError> {
-    v.as_f64().ok_or_else(|| DataError::field(path, field, format!("expected a number, got {}", v.type_name())))
+    v.as_f64().ok_or_else(|| {
+        DataError::field(
+            path,
+            field,
+            format!("expected a number, got {}", v.type_name()),
+        )
+    })
 }
 
 fn int(v: &Value, path: &Path, field: &str) -> Result<i64, DataError> {

@@ -91,7 +91,11 @@ impl DataError {
     }
 
     /// A field error in `path`.
-    pub fn field(path: impl Into<PathBuf>, field: impl Into<String>, problem: impl Into<String>) -> DataError {
+    pub fn field(
+        path: impl Into<PathBuf>,
+        field: impl Into<String>,
+        problem: impl Into<String>,
+    ) -> DataError {
         DataError::Field {
             path: path.into(),
             field: field.into(),

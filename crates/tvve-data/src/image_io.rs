@@ -36,8 +36,15 @@ pub fn read_rgb_png(path: &Path) -> Result<RgbImage, DataError> {
     let mut decoder = png::Decoder::new(BufReader::new(file));
     decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
     let mut reader = decoder.read_info().map_err(|e| png_err(e.to_string()))?;
-    let mut buf = vec![0; reader.output_buffer_size().ok_or_else(|| png_err("image too large".into()))?];
-    let info = reader.next_frame(&mut buf).map_err(|e| png_err(e.to_string()))?;
+    let mut buf = vec![
+        0;
+        reader
+            .output_buffer_size()
+            .ok_or_else(|| png_err("image too large".into()))?
+    ];
+    let info = reader
+        .next_frame(&mut buf)
+        .map_err(|e| png_err(e.to_string()))?;
     let (width, height) = (info.width as usize, info.height as usize);
     let data = match info.color_type {
         png::ColorType::Rgb => buf[..3 * width * height].to_vec(),
@@ -47,7 +54,11 @@ pub fn read_rgb_png(path: &Path) -> Result<RgbImage, DataError> {
             .collect(),
         other => return Err(png_err(format!("expected an RGB image, got {other:?}"))),
     };
-    Ok(RgbImage { width, height, data })
+    Ok(RgbImage {
+        width,
+        height,
+        data,
+    })
 }
 
 /// Writes an 8-bit RGB PNG atomically.
@@ -55,13 +66,19 @@ pub fn write_rgb_png(path: &Path, image: &RgbImage) -> Result<(), DataError> {
     let tmp = path.with_extension("png.tmp");
     let result = (|| -> Result<(), String> {
         let file = File::create(&tmp).map_err(|e| e.to_string())?;
-        let mut enc = png::Encoder::new(BufWriter::new(file), image.width as u32, image.height as u32);
+        let mut enc = png::Encoder::new(
+            BufWriter::new(file),
+            image.width as u32,
+            image.height as u32,
+        );
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         // Depth PNGs do not compress well; fast keeps demo generation quick.
         enc.set_compression(png::Compression::Fast);
         let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-        writer.write_image_data(&image.data).map_err(|e| e.to_string())?;
+        writer
+            .write_image_data(&image.data)
+            .map_err(|e| e.to_string())?;
         writer.finish().map_err(|e| e.to_string())?;
         std::fs::rename(&tmp, path).map_err(|e| e.to_string())
     })();

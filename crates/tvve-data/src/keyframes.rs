@@ -37,7 +37,11 @@ pub fn discover_keyframes_with(frames: &[KeyframeInput<'_>], stopping_delta: f64
     let mut stopped_buffer: i64 = 0;
     for (i, obs) in frames.iter().enumerate() {
         let stopped = is_stopped(frames, i, stopped_buffer, stopping_delta);
-        stopped_buffer = if stopped { STOPPED_BUFFER } else { stopped_buffer - 1 };
+        stopped_buffer = if stopped {
+            STOPPED_BUFFER
+        } else {
+            stopped_buffer - 1
+        };
         let last = i == n - 1;
         if i != 0 && (obs.gripper_open != prev_gripper_open || last || stopped) {
             keyframes.push(i);

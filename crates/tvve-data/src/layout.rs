@@ -92,7 +92,9 @@ fn sorted_subdirs(dir: &Path) -> Result<Vec<PathBuf>, DataError> {
 }
 
 fn file_name(p: &Path) -> String {
-    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// `N` of `{prefix}N`.
@@ -102,8 +104,17 @@ pub(crate) fn number_after(name: &str, prefix: &str) -> Option<usize> {
 
 /// Trailing number of a name, for numeric sorting (`episode10` after `episode9`).
 fn number_in(name: &str) -> usize {
-    let digits: String = name.chars().rev().take_while(char::is_ascii_digit).collect();
-    digits.chars().rev().collect::<String>().parse().unwrap_or(0)
+    let digits: String = name
+        .chars()
+        .rev()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    digits
+        .chars()
+        .rev()
+        .collect::<String>()
+        .parse()
+        .unwrap_or(0)
 }
 
 /// The files `N.png` of an image folder, as sorted frame numbers.
@@ -111,7 +122,11 @@ pub(crate) fn frame_numbers(dir: &Path) -> Result<Vec<usize>, DataError> {
     let mut frames = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(DataError::io(dir))? {
         let name = entry.map_err(DataError::io(dir))?.file_name();
-        if let Some(n) = name.to_string_lossy().strip_suffix(".png").and_then(|n| n.parse().ok()) {
+        if let Some(n) = name
+            .to_string_lossy()
+            .strip_suffix(".png")
+            .and_then(|n| n.parse().ok())
+        {
             frames.push(n);
         }
     }
@@ -137,10 +152,23 @@ mod tests {
             std::fs::create_dir_all(root.join(rel)).unwrap();
         }
         let stock = discover_episodes(&root.join("stock")).unwrap();
-        let got: Vec<_> = stock.iter().map(|e| (e.task.as_str(), e.variation, e.index)).collect();
-        assert_eq!(got, vec![("reach_target", Some(0), 9), ("reach_target", Some(0), 10), ("reach_target", Some(1), 0)]);
+        let got: Vec<_> = stock
+            .iter()
+            .map(|e| (e.task.as_str(), e.variation, e.index))
+            .collect();
+        assert_eq!(
+            got,
+            vec![
+                ("reach_target", Some(0), 9),
+                ("reach_target", Some(0), 10),
+                ("reach_target", Some(1), 0)
+            ]
+        );
         let peract = discover_episodes(&root.join("peract")).unwrap();
-        let got: Vec<_> = peract.iter().map(|e| (e.task.as_str(), e.variation, e.index)).collect();
+        let got: Vec<_> = peract
+            .iter()
+            .map(|e| (e.task.as_str(), e.variation, e.index))
+            .collect();
         assert_eq!(got, vec![("close_jar", None, 0), ("close_jar", None, 2)]);
         assert!(discover_episodes(&root.join("missing")).is_err());
         std::fs::remove_dir_all(&root).unwrap();

@@ -65,7 +65,17 @@ impl TargetAction {
         let p = self.position;
         let q = self.quaternion;
         let b = |v: bool| if v { 1.0 } else { 0.0 };
-        [p[0], p[1], p[2], q[0], q[1], q[2], q[3], b(self.gripper_open), b(self.ignore_collisions)]
+        [
+            p[0],
+            p[1],
+            p[2],
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            b(self.gripper_open),
+            b(self.ignore_collisions),
+        ]
     }
 }
 
@@ -105,7 +115,11 @@ pub fn episode_keyframes(episode: &Episode) -> Vec<usize> {
 }
 
 /// All samples of an episode: (0 -> k1), (k1 -> k2), ..., in order.
-pub fn episode_samples(episode: &Episode, task: &str, options: &SampleOptions) -> Result<Vec<TrainingSample>, DataError> {
+pub fn episode_samples(
+    episode: &Episode,
+    task: &str,
+    options: &SampleOptions,
+) -> Result<Vec<TrainingSample>, DataError> {
     let keyframes = episode_keyframes(episode);
     let starts = std::iter::once(0).chain(keyframes.iter().copied());
     starts
@@ -114,7 +128,13 @@ pub fn episode_samples(episode: &Episode, task: &str, options: &SampleOptions) -
         .collect()
 }
 
-fn sample(episode: &Episode, task: &str, frame: usize, keyframe: usize, options: &SampleOptions) -> Result<TrainingSample, DataError> {
+fn sample(
+    episode: &Episode,
+    task: &str,
+    frame: usize,
+    keyframe: usize,
+    options: &SampleOptions,
+) -> Result<TrainingSample, DataError> {
     let obs = &episode.demo.observations;
     let (now, target) = (&obs[frame], &obs[keyframe]);
     let label_frame = match options.collision_frame {
@@ -122,11 +142,19 @@ fn sample(episode: &Episode, task: &str, frame: usize, keyframe: usize, options:
         CollisionLabelFrame::AtKeyframe => keyframe,
         CollisionLabelFrame::AtObservation => frame,
     };
-    let ignore_collisions = obs[label_frame].ignore_collisions.unwrap_or(options.default_ignore_collisions);
+    let ignore_collisions = obs[label_frame]
+        .ignore_collisions
+        .unwrap_or(options.default_ignore_collisions);
     let pose = target.gripper_pose;
     let pkl = episode.dir().join("low_dim_obs.pkl");
     let quaternion = Quaternion::from_xyzw([pose[3], pose[4], pose[5], pose[6]])
-        .map_err(|e| DataError::field(&pkl, format!("observation {keyframe} gripper_pose"), e.to_string()))?
+        .map_err(|e| {
+            DataError::field(
+                &pkl,
+                format!("observation {keyframe} gripper_pose"),
+                e.to_string(),
+            )
+        })?
         .to_xyzw();
     let mut cloud = episode.point_cloud(frame, &options.cameras)?;
     // An empty crop is kept as an empty cloud: the caller decides (the renderer rejects it).
@@ -139,7 +167,11 @@ fn sample(episode: &Episode, task: &str, frame: usize, keyframe: usize, options:
         frame,
         keyframe,
         cloud,
-        proprio: [now.gripper_open as f32, fingers[0] as f32, fingers[1] as f32],
+        proprio: [
+            now.gripper_open as f32,
+            fingers[0] as f32,
+            fingers[1] as f32,
+        ],
         action: TargetAction {
             position: [pose[0], pose[1], pose[2]],
             quaternion,

@@ -50,7 +50,9 @@ pub fn pick_and_place(x: f64, y: f64, top_z: f64, px: f64, py: f64) -> Vec<Waypo
 
 /// The frames at which the script arrives at each waypoint.
 pub fn arrival_frames(waypoints: usize) -> Vec<usize> {
-    (1..=waypoints).map(|k| k * (MOVE_FRAMES + PAUSE_FRAMES) - PAUSE_FRAMES).collect()
+    (1..=waypoints)
+        .map(|k| k * (MOVE_FRAMES + PAUSE_FRAMES) - PAUSE_FRAMES)
+        .collect()
 }
 
 /// Records `script` from a start pose above the table: the low-dimensional demo (tip pose
@@ -64,29 +66,31 @@ pub fn record_episode(
     variation: i64,
 ) -> Result<EpisodeRecord, GeomError> {
     let rig = rlbench_camera_rig(size)?;
-    let cameras: BTreeMap<String, CameraCalibration> = rig.iter().map(|(n, c)| (n.to_string(), *c)).collect();
+    let cameras: BTreeMap<String, CameraCalibration> =
+        rig.iter().map(|(n, c)| (n.to_string(), *c)).collect();
     // Tool pointing down: a half turn about x.
     let down = Quaternion::from_xyzw([1.0, 0.0, 0.0, 0.0])?.to_xyzw();
     let mut observations = Vec::new();
     let mut here = [0.3, 0.0, 1.2];
     let mut open = true;
-    let push = |p: [f64; 3], v: f64, open: bool, ignore: bool, observations: &mut Vec<Observation>| {
-        let t = observations.len() as f64;
-        observations.push(Observation {
-            joint_velocities: (0..7).map(|j| v * (1.0 + j as f64 * 0.1)).collect(),
-            joint_positions: (0..7).map(|j| 0.1 * j as f64 + 0.01 * t).collect(),
-            joint_forces: Some(vec![0.0; 7]),
-            gripper_open: if open { 1.0 } else { 0.0 },
-            gripper_pose: [p[0], p[1], p[2], down[0], down[1], down[2], down[3]],
-            gripper_matrix: None,
-            gripper_joint_positions: Some(if open { [0.04, 0.04] } else { [0.0, 0.0] }),
-            gripper_touch_forces: None,
-            task_low_dim_state: None,
-            ignore_collisions: Some(ignore),
-            cameras: cameras.clone(),
-            misc_extra: Vec::new(),
-        });
-    };
+    let push =
+        |p: [f64; 3], v: f64, open: bool, ignore: bool, observations: &mut Vec<Observation>| {
+            let t = observations.len() as f64;
+            observations.push(Observation {
+                joint_velocities: (0..7).map(|j| v * (1.0 + j as f64 * 0.1)).collect(),
+                joint_positions: (0..7).map(|j| 0.1 * j as f64 + 0.01 * t).collect(),
+                joint_forces: Some(vec![0.0; 7]),
+                gripper_open: if open { 1.0 } else { 0.0 },
+                gripper_pose: [p[0], p[1], p[2], down[0], down[1], down[2], down[3]],
+                gripper_matrix: None,
+                gripper_joint_positions: Some(if open { [0.04, 0.04] } else { [0.0, 0.0] }),
+                gripper_touch_forces: None,
+                task_low_dim_state: None,
+                ignore_collisions: Some(ignore),
+                cameras: cameras.clone(),
+                misc_extra: Vec::new(),
+            });
+        };
     push(here, 0.0, open, false, &mut observations);
     for wp in script {
         for step in 1..=MOVE_FRAMES {
@@ -98,7 +102,13 @@ pub fn record_episode(
             push(p, speed, state, wp.ignore_collisions, &mut observations);
         }
         for _ in 0..PAUSE_FRAMES {
-            push(wp.position, 0.0, wp.open, wp.ignore_collisions, &mut observations);
+            push(
+                wp.position,
+                0.0,
+                wp.open,
+                wp.ignore_collisions,
+                &mut observations,
+            );
         }
         here = wp.position;
         open = wp.open;

@@ -5,11 +5,11 @@
 
 use std::path::Path;
 
+use crate::DataError;
 use crate::codec::{encode_depth, encode_mask};
 use crate::demo::Demo;
 use crate::image_io::{RgbImage, write_rgb_png};
 use crate::pickle::{Value, write_pickle};
-use crate::DataError;
 
 /// One camera's images at one frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,12 +53,25 @@ pub fn write_episode(dir: &Path, record: &EpisodeRecord) -> Result<(), DataError
             }
         }
         for (t, frame) in frames.iter().enumerate() {
-            let calib = record.demo.observations[t].cameras.get(cam).ok_or_else(|| {
-                DataError::field(dir.join("low_dim_obs.pkl"), format!("observation {t} misc {cam}_camera_*"), "missing calibration")
-            })?;
+            let calib = record.demo.observations[t]
+                .cameras
+                .get(cam)
+                .ok_or_else(|| {
+                    DataError::field(
+                        dir.join("low_dim_obs.pkl"),
+                        format!("observation {t} misc {cam}_camera_*"),
+                        "missing calibration",
+                    )
+                })?;
             let (w, h) = (frame.rgb.width, frame.rgb.height);
             write_rgb_png(&dir.join(format!("{cam}_rgb/{t}.png")), &frame.rgb)?;
-            let depth = image_from(w, h, &frame.depth, |d| encode_depth(*d, calib.near, calib.far), &dir.join(format!("{cam}_depth/{t}.png")))?;
+            let depth = image_from(
+                w,
+                h,
+                &frame.depth,
+                |d| encode_depth(*d, calib.near, calib.far),
+                &dir.join(format!("{cam}_depth/{t}.png")),
+            )?;
             write_rgb_png(&dir.join(format!("{cam}_depth/{t}.png")), &depth)?;
             if let Some(mask) = &frame.mask {
                 let path = dir.join(format!("{cam}_mask/{t}.png"));
@@ -67,12 +80,27 @@ pub fn write_episode(dir: &Path, record: &EpisodeRecord) -> Result<(), DataError
         }
     }
     write_pickle_file(&dir.join("low_dim_obs.pkl"), &record.demo.to_value())?;
-    let descriptions = Value::List(record.descriptions.iter().map(|d| Value::Str(d.clone())).collect());
+    let descriptions = Value::List(
+        record
+            .descriptions
+            .iter()
+            .map(|d| Value::Str(d.clone()))
+            .collect(),
+    );
     write_pickle_file(&dir.join("variation_descriptions.pkl"), &descriptions)?;
-    write_pickle_file(&dir.join("variation_number.pkl"), &Value::Int(record.variation))
+    write_pickle_file(
+        &dir.join("variation_number.pkl"),
+        &Value::Int(record.variation),
+    )
 }
 
-fn image_from<T>(w: usize, h: usize, values: &[T], encode: impl Fn(&T) -> [u8; 3], path: &Path) -> Result<RgbImage, DataError> {
+fn image_from<T>(
+    w: usize,
+    h: usize,
+    values: &[T],
+    encode: impl Fn(&T) -> [u8; 3],
+    path: &Path,
+) -> Result<RgbImage, DataError> {
     if values.len() != w * h {
         return Err(DataError::ImageSize {
             path: path.to_path_buf(),

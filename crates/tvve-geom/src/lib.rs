@@ -32,8 +32,8 @@ pub mod rotation;
 pub use augment::{Se3Augmentation, Se3Perturbation};
 pub use bounds::SceneBounds;
 pub use camera::{
-    Camera, CameraCalibration, CubeView, ImagePoint, LookAtParams, Projection, cube_cameras, look_at,
-    rlbench_camera_rig,
+    Camera, CameraCalibration, CubeView, ImagePoint, LookAtParams, Projection, cube_cameras,
+    look_at, rlbench_camera_rig,
 };
 pub use error::GeomError;
 pub use pointcloud::{

@@ -132,8 +132,15 @@ pub struct DataSynthArgs {
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
+    /// An RLBench-format episode folder: renders the fused cloud of `--frame` from all its
+    /// cameras.
+    #[arg(conflicts_with_all = ["ply", "demo"], required_unless_present_any = ["ply", "demo"], requires = "frame")]
+    pub episode: Option<PathBuf>,
+    /// Frame of the episode.
+    #[arg(long)]
+    pub frame: Option<usize>,
     /// PLY file to render (ascii or binary little-endian; x y z, optional red green blue).
-    #[arg(long, conflicts_with = "demo", required_unless_present = "demo")]
+    #[arg(long, conflicts_with = "demo")]
     pub ply: Option<PathBuf>,
     /// Render the built-in procedural tabletop (seen by 4 RLBench-like RGB-D cameras) instead of
     /// a PLY file; also writes it as `scene.ply` into the output folder.

@@ -95,7 +95,7 @@ pub fn read_pickle(bytes: &[u8]) -> Result<Value, PickleError> {
     let (root, stop_at) = m.run()?;
     let budget = bytes.len().saturating_mul(8).saturating_add(1 << 16);
     tree::Tree::new(&mut m.heap, root, budget)
-        .value(root, 0, true)
+        .build(root)
         .map_err(|e| e.at(stop_at, Some(super::op::STOP)))
 }
 

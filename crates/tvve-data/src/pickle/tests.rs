@@ -327,7 +327,8 @@ fn deep_cyclic_and_exploding_values_fail() {
         b.push(b'.');
         b
     };
-    assert!(read_pickle(&nested(MAX_DEPTH - 1)).is_ok());
+    let deepest = read_pickle(&nested(MAX_DEPTH - 1)).unwrap();
+    assert_eq!(read_pickle(&write_pickle(&deepest)).unwrap(), deepest);
     assert_eq!(err_kind(&nested(MAX_DEPTH + 1)), K::TooDeep);
     assert_eq!(err_kind(&nested(1_000_000)), K::TooDeep);
     // A list that contains itself.

@@ -71,7 +71,8 @@ impl Value {
         }
     }
 
-    /// The value as an integer: `Int`, `Bool`, or a one-element integer or bool array.
+    /// The value as an integer: `Int`, `Bool`, or a one-element integer or bool array (read
+    /// through `f64`, so exact up to 2^53).
     pub fn as_i64(&self) -> Option<i64> {
         match self {
             Value::Int(i) => Some(*i),

@@ -85,7 +85,11 @@ impl Camera {
                 let px = &rgb[3 * i..3 * i + 3];
                 cloud.push(
                     [p.x as f32, p.y as f32, p.z as f32],
-                    [px[0] as f32 / 255.0, px[1] as f32 / 255.0, px[2] as f32 / 255.0],
+                    [
+                        px[0] as f32 / 255.0,
+                        px[1] as f32 / 255.0,
+                        px[2] as f32 / 255.0,
+                    ],
                 );
             }
         }

@@ -28,7 +28,14 @@ impl CameraCalibration {
 
     /// A calibration in PyRep's convention for a camera at `eye` looking at `target` (z up),
     /// with vertical field of view `fov_deg`, for square `size` images.
-    pub fn looking_at(eye: Vector3<f64>, target: Vector3<f64>, fov_deg: f64, size: usize, near: f64, far: f64) -> Result<Self, GeomError> {
+    pub fn looking_at(
+        eye: Vector3<f64>,
+        target: Vector3<f64>,
+        fov_deg: f64,
+        size: usize,
+        near: f64,
+        far: f64,
+    ) -> Result<Self, GeomError> {
         let cv = look_at(eye, target, Vector3::z())?.to_matrix4();
         let half = size as f64 / 2.0;
         let f = -half / (fov_deg.to_radians() / 2.0).tan();
@@ -43,7 +50,9 @@ impl CameraCalibration {
 
 /// RLBench's four static cameras (positions, 40 degree field of view and near/far planes of the
 /// reference fixture), aimed at the workspace, for square `size` images.
-pub fn rlbench_camera_rig(size: usize) -> Result<Vec<(&'static str, CameraCalibration)>, GeomError> {
+pub fn rlbench_camera_rig(
+    size: usize,
+) -> Result<Vec<(&'static str, CameraCalibration)>, GeomError> {
     let target = Vector3::new(0.25, 0.0, 0.752);
     [
         ("front", Vector3::new(1.35, 0.0, 1.58), 4.5),
@@ -52,7 +61,12 @@ pub fn rlbench_camera_rig(size: usize) -> Result<Vec<(&'static str, CameraCalibr
         ("overhead", Vector3::new(-0.175, 0.0, 2.43), 3.3),
     ]
     .into_iter()
-    .map(|(name, eye, far)| Ok((name, CameraCalibration::looking_at(eye, target, 40.0, size, 0.01, far)?)))
+    .map(|(name, eye, far)| {
+        Ok((
+            name,
+            CameraCalibration::looking_at(eye, target, 40.0, size, 0.01, far)?,
+        ))
+    })
     .collect()
 }
 
@@ -68,7 +82,11 @@ mod tests {
             // Reference fixture: f = -175.84 at 128 px, 40 degrees.
             assert!((c.intrinsics[(0, 0)] + 175.84).abs() < 0.01, "{name}");
             let cam = c.camera(128, 128).unwrap();
-            assert_eq!(cam.pixel_of(Vector3::new(0.25, 0.0, 0.752)), Some((64, 64)), "{name}");
+            assert_eq!(
+                cam.pixel_of(Vector3::new(0.25, 0.0, 0.752)),
+                Some((64, 64)),
+                "{name}"
+            );
         }
     }
 }

@@ -1,4 +1,4 @@
-//! `tvve render`: a cloud from a PLY file (or the built-in tabletop) -> cropped, normalised into
+//! `tvve render`: a cloud from an episode frame, a PLY file or the built-in tabletop -> cropped, normalised into
 //! the cube -> rendered into the requested views -> PNGs and a `views.json` describing them.
 
 use std::path::Path;
@@ -22,9 +22,20 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let mut cloud = match &args.ply {
-        Some(path) => read_ply(path)?,
-        None => demo_cloud(args.seed, &args.out)?,
+    let mut cloud = match (&args.episode, &args.ply) {
+        (Some(dir), _) => {
+            let episode = tvve_data::Episode::open(dir)?;
+            let frame = args.frame.unwrap_or(0);
+            if frame >= episode.frames() {
+                bail!(
+                    "--frame {frame}: the episode has frames 0..{}",
+                    episode.frames()
+                );
+            }
+            episode.point_cloud(frame, &[])?
+        }
+        (None, Some(path)) => read_ply(path)?,
+        (None, None) => demo_cloud(args.seed, &args.out)?,
     };
     let dropped = cloud.drop_non_finite();
     let bounds = parse_bounds(&args.bounds, &cloud)?;

@@ -66,70 +66,92 @@ impl<'h> Tree<'h> {
         }
     }
 
-    /// The value of `n`. `owned`: the parent was moved, so an entry it alone refers to is
-    /// visited only this once and can be moved too.
-    ///
-    /// This is the recursion (through [`Tree::items`], [`Tree::dict`] and [`Tree::object`]), so
-    /// it keeps its frames small; leaves are converted out of line.
-    pub(super) fn value(&mut self, n: Node, depth: usize, owned: bool) -> R<Value> {
-        if depth > MAX_DEPTH {
-            return too_deep();
+    /// The value of `root`, built without recursion: a stack of half-built containers.
+    pub(super) fn build(mut self, root: Node) -> R<Value> {
+        let mut frames: Vec<Frame> = Vec::new();
+        let mut next = Some((root, true));
+        loop {
+            if let Some((n, owned)) = next.take() {
+                match self.start(n, owned)? {
+                    Start::Done(v) => match frames.last_mut() {
+                        None => return Ok(v),
+                        Some(top) => top.accept(v),
+                    },
+                    Start::Frame(f) if frames.len() < MAX_DEPTH => frames.push(f),
+                    Start::Frame(_) => {
+                        return fail(
+                            K::TooDeep,
+                            format!("nested deeper than {MAX_DEPTH} levels (or contains itself)"),
+                        );
+                    }
+                }
+            }
+            // The next child of the innermost unfinished container, finishing full ones.
+            while next.is_none() {
+                let Some(top) = frames.last_mut() else {
+                    return fail(K::Invalid, "value tree ended early");
+                };
+                next = top.next_child();
+                if next.is_none() {
+                    let done = frames.pop().map(Frame::finish);
+                    match (frames.last_mut(), done) {
+                        (Some(top), Some(v)) => top.accept(v),
+                        (None, Some(v)) => return Ok(v),
+                        (_, None) => return fail(K::Invalid, "value tree ended early"),
+                    }
+                }
+            }
         }
+    }
+
+    /// Node `n` as a finished value (scalars, strings, arrays...) or an empty container.
+    fn start(&mut self, n: Node, owned: bool) -> R<Start> {
         let Node::Ref(i) = n else {
-            return self.scalar(n);
+            return self.scalar(n).map(Start::Done);
         };
         let (heap, owned) = self.take(i, owned)?;
-        match heap {
-            Heap::Tuple(t) => self.items(&t, depth, owned).map(Value::Tuple),
-            Heap::List(l) => self.items(&l, depth, owned).map(Value::List),
-            Heap::Dict(d) => self.dict(&d, depth, owned),
+        let frame = match heap {
+            Heap::Tuple(items) => self.seq(items, true, owned)?,
+            Heap::List(items) => self.seq(items, false, owned)?,
+            Heap::Dict(items) => {
+                self.charge(items.len())?;
+                Frame::Dict {
+                    out: Vec::with_capacity(items.len()),
+                    items: items.into_iter(),
+                    value: None,
+                    key: None,
+                    owned,
+                }
+            }
             Heap::Object {
                 module,
                 name,
                 state,
                 ..
-            } => self.object(module, name, state, depth, owned),
-            leaf => self.leaf(leaf),
-        }
+            } => {
+                let keys: usize = state.iter().map(|(k, _)| k.len()).sum();
+                self.charge(module.len() + name.len() + keys)?;
+                Frame::Object {
+                    module,
+                    name,
+                    out: Vec::with_capacity(state.len()),
+                    attrs: state.into_iter(),
+                    key: String::new(),
+                    owned,
+                }
+            }
+            leaf => return self.leaf(leaf).map(Start::Done),
+        };
+        Ok(Start::Frame(frame))
     }
 
-    fn items(&mut self, items: &[Node], depth: usize, owned: bool) -> R<Vec<Value>> {
+    fn seq(&mut self, items: Vec<Node>, tuple: bool, owned: bool) -> R<Frame> {
         self.charge(items.len())?;
-        let mut out = Vec::with_capacity(items.len());
-        for &n in items {
-            out.push(self.value(n, depth + 1, owned)?);
-        }
-        Ok(out)
-    }
-
-    fn dict(&mut self, d: &[(Node, Node)], depth: usize, owned: bool) -> R<Value> {
-        self.charge(d.len())?;
-        let mut pairs = Vec::with_capacity(d.len());
-        for &(k, v) in d {
-            let k = self.value(k, depth + 1, owned)?;
-            pairs.push((k, self.value(v, depth + 1, owned)?));
-        }
-        Ok(Value::Dict(pairs))
-    }
-
-    fn object(
-        &mut self,
-        module: String,
-        name: String,
-        state: Vec<(String, Node)>,
-        depth: usize,
-        owned: bool,
-    ) -> R<Value> {
-        self.charge(module.len() + name.len())?;
-        let mut attrs = Vec::with_capacity(state.len());
-        for (k, v) in state {
-            self.charge(k.len())?;
-            attrs.push((k, self.value(v, depth + 1, owned)?));
-        }
-        Ok(Value::Object {
-            module,
-            name,
-            state: attrs,
+        Ok(Frame::Seq {
+            tuple,
+            out: Vec::with_capacity(items.len()),
+            items: items.into_iter(),
+            owned,
         })
     }
 
@@ -207,11 +229,90 @@ impl<'h> Tree<'h> {
     }
 }
 
-#[cold]
-#[inline(never)]
-fn too_deep() -> R<Value> {
-    fail(
-        K::TooDeep,
-        format!("nested deeper than {MAX_DEPTH} levels (or contains itself)"),
-    )
+/// What [`Tree::start`] made of a node.
+enum Start {
+    Done(Value),
+    Frame(Frame),
+}
+
+/// A container whose children are being converted.
+enum Frame {
+    Seq {
+        tuple: bool,
+        items: std::vec::IntoIter<Node>,
+        out: Vec<Value>,
+        owned: bool,
+    },
+    Dict {
+        items: std::vec::IntoIter<(Node, Node)>,
+        /// The value of the pair whose key is being converted.
+        value: Option<Node>,
+        key: Option<Value>,
+        out: Vec<(Value, Value)>,
+        owned: bool,
+    },
+    Object {
+        module: String,
+        name: String,
+        attrs: std::vec::IntoIter<(String, Node)>,
+        key: String,
+        out: Vec<(String, Value)>,
+        owned: bool,
+    },
+}
+
+impl Frame {
+    /// The next child to convert (and whether it may be moved), `None` when all are done.
+    fn next_child(&mut self) -> Option<(Node, bool)> {
+        match self {
+            Frame::Seq { items, owned, .. } => items.next().map(|n| (n, *owned)),
+            Frame::Dict {
+                items,
+                value,
+                owned,
+                ..
+            } => match value.take() {
+                Some(v) => Some((v, *owned)),
+                None => items.next().map(|(k, v)| {
+                    *value = Some(v);
+                    (k, *owned)
+                }),
+            },
+            Frame::Object {
+                attrs, key, owned, ..
+            } => attrs.next().map(|(k, v)| {
+                *key = k;
+                (v, *owned)
+            }),
+        }
+    }
+
+    /// Takes the converted child that [`Frame::next_child`] asked for.
+    fn accept(&mut self, v: Value) {
+        match self {
+            Frame::Seq { out, .. } => out.push(v),
+            Frame::Dict { key, out, .. } => match key.take() {
+                Some(k) => out.push((k, v)),
+                None => *key = Some(v),
+            },
+            Frame::Object { key, out, .. } => out.push((std::mem::take(key), v)),
+        }
+    }
+
+    fn finish(self) -> Value {
+        match self {
+            Frame::Seq {
+                tuple: true, out, ..
+            } => Value::Tuple(out),
+            Frame::Seq { out, .. } => Value::List(out),
+            Frame::Dict { out, .. } => Value::Dict(out),
+            Frame::Object {
+                module, name, out, ..
+            } => Value::Object {
+                module,
+                name,
+                state: out,
+            },
+        }
+    }
 }

@@ -10,7 +10,10 @@ use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::json;
-use tvve_data::{CollisionLabelFrame, Episode, EpisodeRef, SampleCache, SampleOptions, TrainingSample, discover_episodes, episode_samples, write_cache};
+use tvve_data::{
+    CollisionLabelFrame, Episode, EpisodeRef, SampleCache, SampleOptions, TrainingSample,
+    discover_episodes, episode_samples, write_cache,
+};
 
 use crate::cli::{CollisionFrameArg, DataCacheArgs};
 
@@ -32,13 +35,24 @@ pub fn cache(args: &DataCacheArgs) -> Result<()> {
         (Some(file), _) => {
             if by_task.len() > 1 {
                 let names: Vec<_> = by_task.keys().cloned().collect();
-                bail!("{} holds {} tasks ({}): pick one with --task, or use --out-dir", args.dir.display(), names.len(), names.join(", "));
+                bail!(
+                    "{} holds {} tasks ({}): pick one with --task, or use --out-dir",
+                    args.dir.display(),
+                    names.len(),
+                    names.join(", ")
+                );
             }
-            vec![(by_task.keys().next().cloned().unwrap_or_default(), file.clone())]
+            vec![(
+                by_task.keys().next().cloned().unwrap_or_default(),
+                file.clone(),
+            )]
         }
         (None, Some(dir)) => {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-            by_task.keys().map(|t| (t.clone(), dir.join(format!("{t}.tvvecache")))).collect()
+            by_task
+                .keys()
+                .map(|t| (t.clone(), dir.join(format!("{t}.tvvecache"))))
+                .collect()
         }
         (None, None) => bail!("give --out FILE or --out-dir DIR"),
     };
@@ -61,7 +75,12 @@ pub fn cache(args: &DataCacheArgs) -> Result<()> {
     Ok(())
 }
 
-fn cache_task(task: &str, episodes: &[EpisodeRef], out: &Path, options: &SampleOptions) -> Result<serde_json::Value> {
+fn cache_task(
+    task: &str,
+    episodes: &[EpisodeRef],
+    out: &Path,
+    options: &SampleOptions,
+) -> Result<serde_json::Value> {
     let bar = ProgressBar::new(episodes.len() as u64).with_style(
         ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} episodes ({eta})")
             .map_err(|e| anyhow::anyhow!("{e}"))?
@@ -87,12 +106,19 @@ fn cache_task(task: &str, episodes: &[EpisodeRef], out: &Path, options: &SampleO
     let cache = SampleCache::open(out)?;
     let points: usize = (0..cache.len())
         .into_par_iter()
-        .map_init(TrainingSample::default, |buf, i| cache.read_into(i, buf).map(|()| buf.cloud.len()))
+        .map_init(TrainingSample::default, |buf, i| {
+            cache.read_into(i, buf).map(|()| buf.cloud.len())
+        })
         .sum::<Result<usize, _>>()?;
     let load_s = t.elapsed().as_secs_f64();
     let expected: usize = samples.iter().map(|s| s.cloud.len()).sum();
     if cache.len() != samples.len() || points != expected {
-        bail!("{}: wrote {} samples ({expected} points), read back {} ({points} points)", out.display(), samples.len(), cache.len());
+        bail!(
+            "{}: wrote {} samples ({expected} points), read back {} ({points} points)",
+            out.display(),
+            samples.len(),
+            cache.len()
+        );
     }
     let speedup = decode_s / load_s.max(1e-9);
     eprintln!(

@@ -24,7 +24,8 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
     let mut sizes: BTreeSet<(usize, usize)> = BTreeSet::new();
     let mut problems = Vec::new();
     for r in &refs {
-        let checked = Episode::open(&r.dir).and_then(|ep| check_images(&ep, args.deep).map(|size| (ep, size)));
+        let checked = Episode::open(&r.dir)
+            .and_then(|ep| check_images(&ep, args.deep).map(|size| (ep, size)));
         match checked {
             Ok((ep, size)) => {
                 let t = tasks.entry(r.task.clone()).or_default();
@@ -37,7 +38,8 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
                 cameras.extend(ep.cameras.iter().cloned());
                 sizes.extend(size);
             }
-            Err(err) => problems.push(json!({"episode": r.dir.display().to_string(), "problem": err.to_string()})),
+            Err(err) => problems
+                .push(json!({"episode": r.dir.display().to_string(), "problem": err.to_string()})),
         }
     }
     if refs.is_empty() {
@@ -46,7 +48,11 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
     if sizes.len() > 1 {
         problems.push(json!({"episode": args.dir.display().to_string(), "problem": format!("episodes have different image sizes: {sizes:?}")}));
     }
-    let image_size = sizes.iter().next().map(|&(h, w)| json!([h, w])).unwrap_or(json!(null));
+    let image_size = sizes
+        .iter()
+        .next()
+        .map(|&(h, w)| json!([h, w]))
+        .unwrap_or(json!(null));
     let summary: serde_json::Map<String, serde_json::Value> = tasks
         .iter()
         .map(|(name, t)| {
@@ -59,15 +65,32 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
         println!("{report}");
     } else {
         for (name, t) in &tasks {
-            eprintln!("{name}: {} episodes, {} frames, {} variations, {:.1} keyframes per episode", t.episodes, t.frames, t.variations.len(), t.keyframes as f64 / t.episodes.max(1) as f64);
+            eprintln!(
+                "{name}: {} episodes, {} frames, {} variations, {:.1} keyframes per episode",
+                t.episodes,
+                t.frames,
+                t.variations.len(),
+                t.keyframes as f64 / t.episodes.max(1) as f64
+            );
         }
-        eprintln!("cameras: {}; image size: {image_size}", cameras.iter().cloned().collect::<Vec<_>>().join(", "));
+        eprintln!(
+            "cameras: {}; image size: {image_size}",
+            cameras.iter().cloned().collect::<Vec<_>>().join(", ")
+        );
         for p in &problems {
-            eprintln!("problem: {}: {}", p["episode"].as_str().unwrap_or(""), p["problem"].as_str().unwrap_or(""));
+            eprintln!(
+                "problem: {}: {}",
+                p["episode"].as_str().unwrap_or(""),
+                p["problem"].as_str().unwrap_or("")
+            );
         }
     }
     if !problems.is_empty() {
-        bail!("{} problem(s) found in {}", problems.len(), args.dir.display());
+        bail!(
+            "{} problem(s) found in {}",
+            problems.len(),
+            args.dir.display()
+        );
     }
     Ok(())
 }
@@ -76,16 +99,29 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
 /// one size, returned as (height, width).
 fn check_images(ep: &Episode, deep: bool) -> Result<Option<(usize, usize)>, DataError> {
     let n = ep.frames();
-    let frames: Vec<usize> = if deep { (0..n).collect() } else { vec![0, n - 1] };
+    let frames: Vec<usize> = if deep {
+        (0..n).collect()
+    } else {
+        vec![0, n - 1]
+    };
     let mut size = None;
     for cam in &ep.cameras {
         for &t in &frames {
             let rgb = ep.rgb(cam, t)?;
             let (w, h, _) = ep.depth(cam, t)?;
-            for (kind, (gw, gh)) in [(tvve_data::ImageKind::Rgb, (rgb.width, rgb.height)), (tvve_data::ImageKind::Depth, (w, h))] {
+            for (kind, (gw, gh)) in [
+                (tvve_data::ImageKind::Rgb, (rgb.width, rgb.height)),
+                (tvve_data::ImageKind::Depth, (w, h)),
+            ] {
                 let (ew, eh) = *size.get_or_insert((gw, gh));
                 if (gw, gh) != (ew, eh) {
-                    return Err(DataError::ImageSize { path: ep.image_path(cam, kind, t), width: ew, height: eh, got_width: gw, got_height: gh });
+                    return Err(DataError::ImageSize {
+                        path: ep.image_path(cam, kind, t),
+                        width: ew,
+                        height: eh,
+                        got_width: gw,
+                        got_height: gh,
+                    });
                 }
             }
         }

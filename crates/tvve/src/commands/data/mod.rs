@@ -20,9 +20,16 @@ pub fn keyframes(args: &DataKeyframesArgs) -> Result<()> {
     let episode = Episode::open(&args.episode)?;
     let keyframes = episode_keyframes(&episode);
     if args.json {
-        println!("{}", json!({"keyframes": keyframes, "frames": episode.frames()}));
+        println!(
+            "{}",
+            json!({"keyframes": keyframes, "frames": episode.frames()})
+        );
     } else {
-        eprintln!("{} frames, {} keyframes: {keyframes:?}", episode.frames(), keyframes.len());
+        eprintln!(
+            "{} frames, {} keyframes: {keyframes:?}",
+            episode.frames(),
+            keyframes.len()
+        );
     }
     Ok(())
 }
@@ -31,7 +38,11 @@ pub fn keyframes(args: &DataKeyframesArgs) -> Result<()> {
 pub fn pointcloud(args: &DataPointcloudArgs) -> Result<()> {
     let episode = Episode::open(&args.episode)?;
     if args.frame >= episode.frames() {
-        anyhow::bail!("--frame {}: the episode has frames 0..{}", args.frame, episode.frames());
+        anyhow::bail!(
+            "--frame {}: the episode has frames 0..{}",
+            args.frame,
+            episode.frames()
+        );
     }
     let mut cloud = episode.point_cloud(args.frame, &args.cameras)?;
     let total = cloud.len();
@@ -41,11 +52,15 @@ pub fn pointcloud(args: &DataPointcloudArgs) -> Result<()> {
         other => {
             let v: Vec<f64> = other
                 .split(',')
-                .map(|t| t.trim().parse::<f64>().with_context(|| format!("--bounds: {t:?} is not a number")))
+                .map(|t| {
+                    t.trim()
+                        .parse::<f64>()
+                        .with_context(|| format!("--bounds: {t:?} is not a number"))
+                })
                 .collect::<Result<_>>()?;
-            let flat: [f64; 6] = v
-                .try_into()
-                .map_err(|_| anyhow::anyhow!("--bounds {other:?}: expected none, rlbench or 6 numbers"))?;
+            let flat: [f64; 6] = v.try_into().map_err(|_| {
+                anyhow::anyhow!("--bounds {other:?}: expected none, rlbench or 6 numbers")
+            })?;
             Some(SceneBounds::from_flat(flat)?)
         }
     };
@@ -53,6 +68,12 @@ pub fn pointcloud(args: &DataPointcloudArgs) -> Result<()> {
         cloud.crop(&b).context("--bounds")?;
     }
     write_ply(&args.out, &cloud, PlyFormat::BinaryLittleEndian)?;
-    eprintln!("frame {}: {} points ({} before cropping) -> {}", args.frame, cloud.len(), total, args.out.display());
+    eprintln!(
+        "frame {}: {} points ({} before cropping) -> {}",
+        args.frame,
+        cloud.len(),
+        total,
+        args.out.display()
+    );
     Ok(())
 }
