@@ -282,21 +282,21 @@ fn decode_sample(r: &mut Reader, s: &mut TrainingSample) -> Option<()> {
     let rgb = r.take(n.checked_mul(3)?)?;
     // v / 255 exactly as the PNG path computes it, by table.
     let unit: [f32; 256] = std::array::from_fn(|v| v as f32 / 255.0);
-    s.cloud.clear();
-    for (p, c) in xyz.chunks_exact(6).zip(rgb.chunks_exact(3)) {
+    s.cloud.resize(n);
+    for (dst, p) in s.cloud.xyz_mut().iter_mut().zip(xyz.chunks_exact(6)) {
         let q = |a: usize| u16::from_le_bytes([p[2 * a], p[2 * a + 1]]) as f32;
-        s.cloud.push(
-            [
-                lo[0] + q(0) * step[0],
-                lo[1] + q(1) * step[1],
-                lo[2] + q(2) * step[2],
-            ],
-            [
-                unit[c[0] as usize],
-                unit[c[1] as usize],
-                unit[c[2] as usize],
-            ],
-        );
+        *dst = [
+            lo[0] + q(0) * step[0],
+            lo[1] + q(1) * step[1],
+            lo[2] + q(2) * step[2],
+        ];
+    }
+    for (dst, c) in s.cloud.rgb_mut().iter_mut().zip(rgb.chunks_exact(3)) {
+        *dst = [
+            unit[c[0] as usize],
+            unit[c[1] as usize],
+            unit[c[2] as usize],
+        ];
     }
     Some(())
 }

@@ -286,3 +286,51 @@ fn broken_episodes_are_clear_errors() {
     let _ = ImageKind::Mask;
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The writer's own `low_dim_obs.pkl` loads in Python as a Demo of Observations (with stand-in
+/// `rlbench` classes), and the description pickles as a list of str and an int.
+#[test]
+fn python_loads_the_written_episode() {
+    let have_numpy = std::process::Command::new("python3")
+        .args(["-c", "import numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !have_numpy {
+        assert!(
+            std::env::var("CI").is_err(),
+            "CI must install python3 + numpy (see .ci/run)"
+        );
+        eprintln!("skipped: python3 with numpy not found");
+        return;
+    }
+    let dir = temp("python");
+    let rec = record(16);
+    let ep = write(&dir, &rec);
+    let scripts = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python");
+    let out = std::process::Command::new("python3")
+        .arg(format!("{scripts}/check_demo_pickle.py"))
+        .arg(ep.join("low_dim_obs.pkl"))
+        .arg(rec.demo.observations.len().to_string())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let check = "import pickle, sys; d = pickle.load(open(sys.argv[1], 'rb')); v = pickle.load(open(sys.argv[2], 'rb')); \
+                 assert d == ['pick up the red box', 'move the red box'], d; assert v == 3 and type(v) is int, v";
+    let out = std::process::Command::new("python3")
+        .args(["-c", check])
+        .arg(ep.join("variation_descriptions.pkl"))
+        .arg(ep.join("variation_number.pkl"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -52,6 +52,13 @@ impl<F: Frame> PointCloud<F> {
         self.rgb.clear();
     }
 
+    /// Sets the number of points: new points are zero (black, at the origin), for callers that
+    /// then fill [`Self::xyz_mut`] and [`Self::rgb_mut`] in place.
+    pub fn resize(&mut self, n: usize) {
+        self.xyz.resize(n, [0.0; 3]);
+        self.rgb.resize(n, [0.0; 3]);
+    }
+
     /// Appends one point.
     pub fn push(&mut self, xyz: [f32; 3], rgb: [f32; 3]) {
         self.xyz.push(xyz);
