@@ -406,3 +406,88 @@ fn int(v: &Value, path: &Path, field: &str) -> Result<i64, DataError> {
         other => scalar(other, path, field).map(|x| x as i64),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pickle::{read_pickle, write_pickle};
+
+    fn observation() -> Observation {
+        let calib = tvve_geom::rlbench_camera_rig(128).unwrap()[0].1;
+        Observation {
+            joint_velocities: vec![0.0; 7],
+            joint_positions: vec![0.1; 7],
+            gripper_open: 1.0,
+            gripper_pose: [0.3, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0],
+            gripper_joint_positions: Some([0.04, 0.04]),
+            ignore_collisions: Some(true),
+            cameras: BTreeMap::from([("front".to_string(), calib)]),
+            misc_extra: vec![("variation_index".to_string(), Value::Int(2))],
+            ..Observation::default()
+        }
+    }
+
+    #[test]
+    fn round_trips_through_pickle_bytes() {
+        let demo = Demo {
+            observations: vec![observation(), observation()],
+            random_seed: Value::None,
+            variation_number: Some(4),
+            extra: vec![("num_reset_attempts".to_string(), Value::Int(1))],
+        };
+        let bytes = write_pickle(&demo.to_value());
+        let back = Demo::from_value(&read_pickle(&bytes).unwrap(), Path::new("mem.pkl")).unwrap();
+        assert_eq!(back, demo);
+    }
+
+    /// Replaces one field of observation 0 in the pickled value.
+    fn with_field(key: &str, value: Value) -> Value {
+        let mut v = Demo {
+            observations: vec![observation()],
+            ..Demo::default()
+        }
+        .to_value();
+        if let Value::Object { state, .. } = &mut v
+            && let Some((_, Value::List(obs))) =
+                state.iter_mut().find(|(k, _)| k == "_observations")
+            && let Value::Object { state, .. } = &mut obs[0]
+        {
+            state.retain(|(k, _)| k != key);
+            state.push((key.to_string(), value));
+        }
+        v
+    }
+
+    #[test]
+    fn wrong_types_name_the_field_and_optional_fields_default() {
+        let path = Path::new("episode7/low_dim_obs.pkl");
+        let err = Demo::from_value(&with_field("gripper_pose", Value::Str("x".into())), path)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("episode7")
+                && err.contains("observation 0 gripper_pose")
+                && err.contains("str"),
+            "{err}"
+        );
+        let short = Value::Array(NdArray::from_f64(vec![6], &[0.0; 6]).unwrap());
+        let err = Demo::from_value(&with_field("gripper_pose", short), path)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("expected 7 numbers, got 6"), "{err}");
+        let err = Demo::from_value(&with_field("gripper_open", Value::None), path)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("gripper_open") && err.contains("missing"),
+            "{err}"
+        );
+        // Stock RLBench has no ignore_collisions: None, not an error.
+        let stock = Demo::from_value(&with_field("ignore_collisions", Value::None), path).unwrap();
+        assert_eq!(stock.observations[0].ignore_collisions, None);
+        let err = Demo::from_value(&Value::List(vec![]), path)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("expected a Demo object"), "{err}");
+    }
+}
