@@ -25,6 +25,69 @@ pub enum Command {
     /// RLBench-format demonstrations: inspect, keyframes, point clouds, sample caches.
     #[command(subcommand)]
     Data(DataCommand),
+    /// The built-in RLBench-like simulator: tasks, demo generation, camera snapshots.
+    #[command(subcommand)]
+    Sim(SimCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SimCommand {
+    /// List the tasks with their variations and an example instruction.
+    Tasks(SimTasksArgs),
+    /// Generate expert demonstrations in RLBench's format (PerAct layout:
+    /// OUT/TASK/all_variations/episodes/episodeN). Failed expert runs are skipped and retried
+    /// with the next seed, as RLBench's generator does.
+    Gen(SimGenArgs),
+    /// Write the five camera images (RGB, depth, mask) of a task's initial scene.
+    Show(SimShowArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SimTasksArgs {
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct SimGenArgs {
+    /// Task name (see `tvve sim tasks`).
+    #[arg(long)]
+    pub task: String,
+    /// Number of episodes.
+    #[arg(long)]
+    pub episodes: usize,
+    /// Output dataset root.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// First seed; episode i uses the i-th successful seed from here.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Variation (default: cycle through all).
+    #[arg(long)]
+    pub variation: Option<usize>,
+    /// Camera image size.
+    #[arg(long, default_value_t = 128)]
+    pub size: usize,
+}
+
+#[derive(Debug, Args)]
+pub struct SimShowArgs {
+    /// Task name.
+    #[arg(long)]
+    pub task: String,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Variation.
+    #[arg(long, default_value_t = 0)]
+    pub variation: usize,
+    /// Camera image size.
+    #[arg(long, default_value_t = 128)]
+    pub size: usize,
+    /// Output folder.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Subcommand)]
@@ -187,6 +250,22 @@ pub enum BenchCommand {
     /// Render 3 cube views of 224^2 from a 65k-point cloud (4 cameras x 128^2): median time on
     /// one core, against a vectorised NumPy z-buffer of the same job run in the same invocation.
     Render(BenchRenderArgs),
+    /// Simulator speed: control steps per second with the five cameras rendered, render time
+    /// per step, and the time to generate and write one demo.
+    Sim(BenchSimArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchSimArgs {
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Task to play.
+    #[arg(long, default_value = "pick_and_lift")]
+    pub task: String,
+    /// Episodes to time.
+    #[arg(long, default_value_t = 3)]
+    pub episodes: usize,
 }
 
 #[derive(Debug, Args)]

@@ -3,10 +3,11 @@
 mod bench_render;
 mod data;
 mod render;
+mod sim;
 
 use anyhow::Result;
 
-use crate::cli::{BenchCommand, Cli, Command, DataCommand};
+use crate::cli::{BenchCommand, Cli, Command, DataCommand, SimCommand};
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
@@ -18,5 +19,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Data(DataCommand::Pointcloud(args)) => data::pointcloud(&args),
         Command::Data(DataCommand::Cache(args)) => data::cache(&args),
         Command::Data(DataCommand::Synth(args)) => data::synth(&args),
+        Command::Sim(SimCommand::Tasks(args)) => sim::tasks(&args),
+        Command::Sim(SimCommand::Gen(args)) => sim::gen_demos(&args),
+        Command::Sim(SimCommand::Show(args)) => sim::show(&args),
+        Command::Bench(BenchCommand::Sim(args)) => sim::bench(&args),
     }
 }

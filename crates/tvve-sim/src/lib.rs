@@ -1,0 +1,34 @@
+//! The built-in RLBench-like simulator of tvve (work in progress: issue 4, part 1).
+//!
+//! - [`World`]: rapier3d physics (fixed step, enhanced determinism) with RLBench's table, the
+//!   task objects, and a kinematic 7-DoF Panda ([`robot`]) with a parallel gripper.
+//! - [`Env`]: RLBench's action semantics (`[x y z qx qy qz qw gripper_open ignore_collisions]`,
+//!   planned motion with collision checks, attach-on-close grasp), observations with RLBench's
+//!   fields, five cameras rendered by a CPU rasteriser ([`raster`]).
+//! - [`task`]: tasks with variations, instructions and scripted experts; [`record_expert`] turns
+//!   an expert run into an RLBench-format episode.
+#![warn(missing_docs)]
+
+mod action;
+mod arm_shape;
+mod cameras;
+mod convert;
+mod demo;
+mod env;
+mod error;
+mod object;
+mod planner;
+pub mod raster;
+pub mod robot;
+mod scene_draw;
+pub mod task;
+mod world;
+
+pub use action::Action;
+pub use cameras::{SIM_CAMERAS, camera_calibrations};
+pub use demo::{ExpertRun, record_expert};
+pub use env::{Env, EnvOptions, SimFrame};
+pub use error::{InvalidAction, SimError};
+pub use object::{ObjectRole, ObjectShape, ObjectSpec};
+pub use planner::in_collision;
+pub use world::{TABLE_TOP_Z, World, WorldObject};

@@ -1,0 +1,116 @@
+//! Tasks: what to build, what counts as success, and how an expert solves it (RLBench's `Task`
+//! with its variations, instruction phrasings and waypoint-based demos).
+
+mod pick_and_lift;
+mod reach_target;
+
+pub use pick_and_lift::PickAndLift;
+pub use reach_target::ReachTarget;
+
+use tvve_geom::{Pose, Quaternion, SeededRng};
+
+use crate::{SimError, World};
+
+/// One keyframe action of an expert, as the policy would output it.
+pub type ExpertAction = [f64; 9];
+
+/// A manipulation task.
+pub trait Task: Send + Sync {
+    /// Task name (RLBench's, where the task exists there).
+    fn name(&self) -> &'static str;
+    /// Number of variations.
+    fn variations(&self) -> usize;
+    /// Instruction phrasings of a variation (at least three).
+    fn instructions(&self, variation: usize) -> Vec<String>;
+    /// Places the task's objects for `variation`, at random inside the task's spawn area.
+    fn init(
+        &self,
+        world: &mut World,
+        rng: &mut SeededRng,
+        variation: usize,
+    ) -> Result<(), SimError>;
+    /// Whether the task is solved in the current world state.
+    fn success(&self, world: &World) -> bool;
+    /// The expert's keyframe actions for the world right after `init`.
+    fn expert(&self, world: &World) -> Vec<ExpertAction>;
+}
+
+/// Every task, by name.
+pub fn all_tasks() -> Vec<Box<dyn Task>> {
+    vec![Box::new(ReachTarget), Box::new(PickAndLift)]
+}
+
+/// The task called `name`.
+pub fn task_by_name(name: &str) -> Option<Box<dyn Task>> {
+    all_tasks().into_iter().find(|t| t.name() == name)
+}
+
+/// The gripper pointing straight down with the fingers opening along world y (rotated by `yaw`
+/// about world z): the grasp orientation of the experts.
+pub fn top_down(yaw: f64) -> Quaternion {
+    let down = Quaternion::from_xyzw([1.0, 0.0, 0.0, 0.0]).expect("constant");
+    Quaternion::from_axis_angle(nalgebra::Vector3::z(), yaw) * down
+}
+
+/// An action vector for a tool pose.
+pub fn action(
+    position: [f64; 3],
+    rotation: Quaternion,
+    open: bool,
+    ignore_collisions: bool,
+) -> ExpertAction {
+    let q = rotation.to_xyzw();
+    let b = |x: bool| if x { 1.0 } else { 0.0 };
+    [
+        position[0],
+        position[1],
+        position[2],
+        q[0],
+        q[1],
+        q[2],
+        q[3],
+        b(open),
+        b(ignore_collisions),
+    ]
+}
+
+/// A pose from a position and rotation.
+pub fn pose(position: [f64; 3], rotation: Quaternion) -> Pose {
+    Pose {
+        rotation,
+        translation: position.into(),
+    }
+}
+
+/// Colours used for variations: RLBench's colour list, first entries.
+pub const COLOURS: [(&str, [f32; 3]); 6] = [
+    ("red", [0.9, 0.1, 0.1]),
+    ("green", [0.1, 0.8, 0.1]),
+    ("blue", [0.1, 0.2, 0.9]),
+    ("yellow", [0.95, 0.85, 0.1]),
+    ("cyan", [0.1, 0.85, 0.85]),
+    ("magenta", [0.85, 0.1, 0.85]),
+];
+
+/// `n` distinct positions in the spawn rectangle, at least `min_gap` apart (seeded rejection).
+pub fn spawn_positions(
+    rng: &mut SeededRng,
+    n: usize,
+    x: (f64, f64),
+    y: (f64, f64),
+    min_gap: f64,
+) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    let mut tries = 0;
+    while out.len() < n && tries < 10_000 {
+        tries += 1;
+        let p = [rng.uniform(x.0, x.1), rng.uniform(y.0, y.1)];
+        if out
+            .iter()
+            .all(|q| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() >= min_gap)
+        {
+            out.push(p);
+        }
+    }
+    out
+}

@@ -1,0 +1,224 @@
+//! The physical world: RLBench's table, floor and walls, the task objects as rapier bodies, and
+//! the arm's state. The arm itself is kinematic (its joints follow planned paths exactly, as a
+//! position-controlled Panda does) and is not a rapier body; a grasped object is switched to a
+//! kinematic body carried by the tool, like RLBench's attach-on-close grasp.
+
+use rapier3d::prelude::{
+    ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
+    RigidBodyType, Vector,
+};
+use tvve_geom::Pose;
+
+use crate::SimError;
+use crate::convert::{from_rapier, to_rapier};
+use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
+use crate::robot::{HOME, JointVector, PandaKinematics};
+
+/// RLBench's table-top height.
+pub const TABLE_TOP_Z: f64 = 0.752;
+/// Physics time step (seconds); a control step runs [`SUBSTEPS`] of them.
+pub const PHYSICS_DT: f32 = 0.01;
+/// Physics steps per control step (RLBench records at 20 Hz: 0.05 s).
+pub const SUBSTEPS: usize = 5;
+/// Fingers are 0 (closed) to 0.04 m (open) each.
+pub const FINGER_OPEN: f64 = 0.04;
+
+/// The table: top at [`TABLE_TOP_Z`], 1.5 x 1.4 m, centred in front of the arm.
+pub const TABLE_CENTRE: [f64; 2] = [0.2, 0.0];
+/// Half sides of the table top slab.
+pub const TABLE_HALF: [f64; 3] = [0.75, 0.7, 0.025];
+
+/// One object in the world.
+#[derive(Debug)]
+pub struct WorldObject {
+    /// How it was made.
+    pub spec: ObjectSpec,
+    /// Its rapier body.
+    pub body: RigidBodyHandle,
+    /// Its collider (none for markers).
+    pub collider: Option<ColliderHandle>,
+    /// Id written into camera masks.
+    pub mask_id: u32,
+}
+
+/// The arm's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmState {
+    /// Joint positions.
+    pub q: JointVector,
+    /// Joint velocities of the last control step.
+    pub dq: JointVector,
+    /// Each finger's opening (0..=0.04 m).
+    pub finger: f64,
+    /// The object index held, and its pose relative to the tool.
+    pub held: Option<(usize, Pose)>,
+}
+
+/// The world.
+pub struct World {
+    /// Rapier's bodies, colliders and pipeline.
+    pub physics: PhysicsWorld,
+    /// Task objects, in creation order.
+    pub objects: Vec<WorldObject>,
+    /// Kinematics of the arm, mounted behind the workspace.
+    pub kinematics: PandaKinematics,
+    /// Arm state.
+    pub arm: ArmState,
+    /// Collider of the table top (the arm's base link rests on it).
+    pub table: ColliderHandle,
+}
+
+/// Where RLBench's Panda stands: on the table, behind the workspace, facing +x.
+pub fn arm_base() -> Pose {
+    Pose::from_position_xyzw([-0.3, 0.0, TABLE_TOP_Z], [0.0, 0.0, 0.0, 1.0]).expect("constant pose")
+}
+
+impl World {
+    /// An empty scene (table, floor) with the arm at home and the gripper open.
+    pub fn new() -> World {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::new(0.0, 0.0, -9.81);
+        physics.integration_parameters.dt = PHYSICS_DT;
+        let table = physics.colliders.insert(
+            ColliderBuilder::cuboid(
+                TABLE_HALF[0] as f32,
+                TABLE_HALF[1] as f32,
+                TABLE_HALF[2] as f32,
+            )
+            .translation(Vector::new(
+                TABLE_CENTRE[0] as f32,
+                TABLE_CENTRE[1] as f32,
+                (TABLE_TOP_Z - TABLE_HALF[2]) as f32,
+            ))
+            .friction(0.8),
+        );
+        physics.colliders.insert(
+            ColliderBuilder::cuboid(5.0, 5.0, 0.05).translation(Vector::new(0.0, 0.0, -0.05)),
+        );
+        World {
+            physics,
+            objects: Vec::new(),
+            kinematics: PandaKinematics::new(arm_base()),
+            arm: ArmState {
+                q: HOME,
+                dq: [0.0; 7],
+                finger: FINGER_OPEN,
+                held: None,
+            },
+            table,
+        }
+    }
+
+    /// Adds an object; returns its index.
+    pub fn add(&mut self, spec: ObjectSpec) -> usize {
+        let pose = to_rapier(&spec.pose);
+        let builder = match spec.role {
+            ObjectRole::Graspable => RigidBodyBuilder::dynamic().pose(pose).ccd_enabled(true),
+            ObjectRole::Fixed | ObjectRole::Marker => RigidBodyBuilder::fixed().pose(pose),
+        };
+        let body = self.physics.bodies.insert(builder);
+        let collider = (spec.role != ObjectRole::Marker).then(|| {
+            let c = match spec.shape {
+                ObjectShape::Cuboid { half } => {
+                    ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
+                }
+                ObjectShape::Sphere { radius } => ColliderBuilder::ball(radius as f32),
+            };
+            self.physics.colliders.insert_with_parent(
+                c.density(500.0).friction(0.9),
+                body,
+                &mut self.physics.bodies,
+            )
+        });
+        let mask_id = 10 + self.objects.len() as u32;
+        self.objects.push(WorldObject {
+            spec,
+            body,
+            collider,
+            mask_id,
+        });
+        self.objects.len() - 1
+    }
+
+    /// The index of the object called `name`.
+    pub fn find(&self, name: &str) -> Option<usize> {
+        self.objects.iter().position(|o| o.spec.name == name)
+    }
+
+    /// The current world pose of object `i`.
+    pub fn object_pose(&self, i: usize) -> Pose {
+        from_rapier(self.physics.bodies[self.objects[i].body].position())
+    }
+
+    /// The tool pose.
+    pub fn tcp(&self) -> Pose {
+        self.kinematics.tcp(&self.arm.q)
+    }
+
+    /// Moves the held object with the tool, then advances physics by one control step, checking
+    /// that nothing blew up.
+    pub fn control_step(&mut self) -> Result<(), SimError> {
+        if let Some((i, rel)) = self.arm.held {
+            let pose = to_rapier(&self.tcp().compose(&rel));
+            self.physics.bodies[self.objects[i].body].set_next_kinematic_position(pose);
+        }
+        for _ in 0..SUBSTEPS {
+            self.physics.step();
+        }
+        self.check_sane()
+    }
+
+    /// Steps until dynamic objects rest (or `max_steps` control steps pass).
+    pub fn settle(&mut self, max_steps: usize) -> Result<(), SimError> {
+        for _ in 0..max_steps {
+            self.control_step()?;
+            let moving = self.objects.iter().any(|o| {
+                let b = &self.physics.bodies[o.body];
+                b.is_dynamic() && (b.linvel().length() > 1e-3 || b.angvel().length() > 1e-2)
+            });
+            if !moving {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Attaches object `i` to the tool at its current relative pose.
+    pub fn attach(&mut self, i: usize) {
+        let rel = self.tcp().inverse().compose(&self.object_pose(i));
+        let body = &mut self.physics.bodies[self.objects[i].body];
+        body.set_body_type(RigidBodyType::KinematicPositionBased, true);
+        self.arm.held = Some((i, rel));
+    }
+
+    /// Releases the held object (it falls and settles under physics).
+    pub fn release(&mut self) {
+        if let Some((i, _)) = self.arm.held.take() {
+            let body = &mut self.physics.bodies[self.objects[i].body];
+            body.set_body_type(RigidBodyType::Dynamic, true);
+            body.set_linvel(Vector::ZERO, true);
+            body.set_angvel(Vector::ZERO, true);
+        }
+    }
+
+    /// A physics blow-up (non-finite state, or an object far outside the room) is an error.
+    fn check_sane(&self) -> Result<(), SimError> {
+        for o in &self.objects {
+            let t = self.physics.bodies[o.body].translation();
+            let ok = t.is_finite() && t.x.abs() < 3.0 && t.y.abs() < 3.0 && t.z > -0.5 && t.z < 3.0;
+            if !ok {
+                return Err(SimError::PhysicsBlowUp {
+                    object: o.spec.name.clone(),
+                    position: [t.x as f64, t.y as f64, t.z as f64],
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for World {
+    fn default() -> Self {
+        World::new()
+    }
+}

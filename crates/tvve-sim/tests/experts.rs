@@ -1,0 +1,60 @@
+//! Scripted experts succeed, doing nothing fails, and a seed fixes the episode.
+
+use tvve_sim::task::{all_tasks, task_by_name};
+use tvve_sim::{Env, EnvOptions, record_expert};
+
+fn blind() -> EnvOptions {
+    EnvOptions {
+        render: false,
+        ..EnvOptions::default()
+    }
+}
+
+/// Expert success over seeds (CI runs 50 per task in release in `tvve bench sim`; here 20).
+#[test]
+fn experts_succeed_and_doing_nothing_fails() {
+    for task in all_tasks() {
+        let name = task.name();
+        let mut ok = 0;
+        let n = 20;
+        for seed in 0..n {
+            let t = task_by_name(name).unwrap();
+            let variation = seed as usize % t.variations();
+            match record_expert(t, seed, variation, blind()) {
+                Ok(run) if run.success => ok += 1,
+                Ok(_) => eprintln!("{name} seed {seed}: expert failed"),
+                Err(e) => eprintln!("{name} seed {seed}: {e}"),
+            }
+            let idle = Env::new(task_by_name(name).unwrap(), seed, variation, blind()).unwrap();
+            assert!(!idle.success(), "{name} seed {seed}: solved without acting");
+        }
+        eprintln!("{name}: {ok}/{n}");
+        assert!(
+            ok as f64 >= 0.95 * n as f64,
+            "{name}: expert solved {ok} of {n}"
+        );
+    }
+}
+
+/// Two runs with one seed give identical frames, bit for bit (images included).
+#[test]
+fn same_seed_same_frames() {
+    let opts = EnvOptions {
+        image_size: 32,
+        ..EnvOptions::default()
+    };
+    let a = record_expert(task_by_name("pick_and_lift").unwrap(), 7, 1, opts.clone()).unwrap();
+    let b = record_expert(task_by_name("pick_and_lift").unwrap(), 7, 1, opts).unwrap();
+    assert_eq!(a.record, b.record);
+    let c = record_expert(
+        task_by_name("pick_and_lift").unwrap(),
+        8,
+        1,
+        EnvOptions {
+            image_size: 32,
+            ..EnvOptions::default()
+        },
+    )
+    .unwrap();
+    assert_ne!(a.record.demo, c.record.demo);
+}

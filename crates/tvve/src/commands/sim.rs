@@ -1,0 +1,202 @@
+//! `tvve sim ...` and `tvve bench sim`: the simulator's commands over `tvve-sim`.
+
+use std::time::Instant;
+
+use anyhow::{Context, Result, anyhow, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use tvve_data::{RgbImage, write_episode, write_rgb_png};
+use tvve_sim::task::{Task, all_tasks, task_by_name};
+use tvve_sim::{Env, EnvOptions, record_expert};
+
+use crate::cli::{BenchSimArgs, SimGenArgs, SimShowArgs, SimTasksArgs};
+
+fn task(name: &str) -> Result<Box<dyn Task>> {
+    task_by_name(name).ok_or_else(|| {
+        let names: Vec<_> = all_tasks().iter().map(|t| t.name()).collect();
+        anyhow!("unknown task {name:?}; tasks: {}", names.join(", "))
+    })
+}
+
+/// `tvve sim tasks [--json]`.
+pub fn tasks(args: &SimTasksArgs) -> Result<()> {
+    let list: Vec<_> = all_tasks()
+        .iter()
+        .map(|t| json!({"name": t.name(), "variations": t.variations(), "example_instruction": t.instructions(0)[0]}))
+        .collect();
+    if args.json {
+        println!("{}", json!({"tasks": list}));
+    } else {
+        for t in all_tasks() {
+            eprintln!(
+                "{:<16} {} variations   e.g. \"{}\"",
+                t.name(),
+                t.variations(),
+                t.instructions(0)[0]
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `tvve sim gen --task T --episodes N --out DIR [--seed S] [--variation V]`.
+pub fn gen_demos(args: &SimGenArgs) -> Result<()> {
+    let t = task(&args.task)?;
+    if let Some(v) = args.variation
+        && v >= t.variations()
+    {
+        bail!(
+            "--variation {v}: {} has variations 0..{}",
+            args.task,
+            t.variations()
+        );
+    }
+    let bar = ProgressBar::new(args.episodes as u64).with_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} episodes ({eta})")
+            .map_err(|e| anyhow!("{e}"))?
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!("generating {}", args.task));
+    let options = EnvOptions {
+        image_size: args.size,
+        ..EnvOptions::default()
+    };
+    let (mut written, mut seed, mut skipped) = (0, args.seed, 0);
+    while written < args.episodes {
+        let variation = args.variation.unwrap_or(written % t.variations());
+        let run = record_expert(task(&args.task)?, seed, variation, options.clone());
+        seed += 1;
+        match run {
+            Ok(run) if run.success => {
+                let dir = args
+                    .out
+                    .join(&args.task)
+                    .join("all_variations/episodes")
+                    .join(format!("episode{written}"));
+                write_episode(&dir, &run.record)
+                    .with_context(|| format!("writing {}", dir.display()))?;
+                written += 1;
+                bar.inc(1);
+            }
+            Ok(_) | Err(_) if skipped < 10 * args.episodes.max(1) => skipped += 1,
+            Ok(_) => bail!("the expert failed on {skipped} seeds in a row"),
+            Err(e) => return Err(e).context("the expert run failed on too many seeds"),
+        }
+    }
+    bar.finish_and_clear();
+    eprintln!(
+        "wrote {written} episodes of {} to {} (seeds {}..{seed}, {skipped} expert failures skipped)",
+        args.task,
+        args.out.display(),
+        args.seed
+    );
+    Ok(())
+}
+
+/// `tvve sim show --task T --seed S --out DIR`.
+pub fn show(args: &SimShowArgs) -> Result<()> {
+    let mut env = Env::new(
+        task(&args.task)?,
+        args.seed,
+        args.variation,
+        EnvOptions {
+            image_size: args.size,
+            ..EnvOptions::default()
+        },
+    )?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let frame = env.observe()?;
+    for (name, img) in &frame.images {
+        let valid: Vec<f32> = img
+            .depth
+            .iter()
+            .copied()
+            .filter(|d| d.is_finite())
+            .collect();
+        let (lo, hi) = valid
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), &d| (a.min(d), b.max(d)));
+        let grey = |d: f32| {
+            if d.is_finite() {
+                (255.0 - 215.0 * (d - lo) / (hi - lo).max(1e-6)) as u8
+            } else {
+                0
+            }
+        };
+        let depth: Vec<u8> = img.depth.iter().flat_map(|&d| [grey(d); 3]).collect();
+        let mask: Vec<u8> = img
+            .mask
+            .iter()
+            .flat_map(|&m| {
+                let h = m.wrapping_mul(2_654_435_761);
+                [(h >> 24) as u8, (h >> 16) as u8, (h >> 8) as u8]
+            })
+            .collect();
+        for (kind, data) in [("rgb", img.rgb.clone()), ("depth", depth), ("mask", mask)] {
+            let path = args.out.join(format!("{name}_{kind}.png"));
+            write_rgb_png(
+                &path,
+                &RgbImage {
+                    width: img.width,
+                    height: img.height,
+                    data,
+                },
+            )?;
+        }
+    }
+    eprintln!(
+        "{} seed {} variation {}: \"{}\" -> {}",
+        args.task,
+        args.seed,
+        args.variation,
+        env.task().instructions(args.variation)[0],
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// `tvve bench sim [--json]`.
+pub fn bench(args: &BenchSimArgs) -> Result<()> {
+    let blind = EnvOptions {
+        render: false,
+        ..EnvOptions::default()
+    };
+    let rendered = EnvOptions::default();
+    let (mut steps, mut t_blind, mut t_render) = (0usize, 0.0, 0.0);
+    for seed in 0..args.episodes as u64 {
+        let t = Instant::now();
+        let run = record_expert(task(&args.task)?, seed, 0, blind.clone())?;
+        t_blind += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let run_r = record_expert(task(&args.task)?, seed, 0, rendered.clone())?;
+        t_render += t.elapsed().as_secs_f64();
+        steps += run_r.record.demo.observations.len();
+        debug_assert_eq!(
+            run.record.demo.observations.len(),
+            run_r.record.demo.observations.len()
+        );
+    }
+    let dir = std::env::temp_dir().join(format!("tvve-bench-sim-{}", std::process::id()));
+    let t = Instant::now();
+    let run = record_expert(task(&args.task)?, 0, 0, rendered)?;
+    write_episode(&dir, &run.record)?;
+    let episode_gen_s = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&dir);
+    let steps_per_s = steps as f64 / t_render;
+    let render_ms_per_step = (t_render - t_blind) / steps as f64 * 1e3;
+    let report = json!({
+        "task": args.task, "episodes": args.episodes, "steps": steps, "cameras": tvve_sim::SIM_CAMERAS.len(), "image_size": 128,
+        "steps_per_s": steps_per_s, "render_ms_per_step": render_ms_per_step,
+        "physics_and_planning_ms_per_step": t_blind / steps as f64 * 1e3, "episode_gen_s": episode_gen_s,
+        "threads": 1,
+    });
+    eprintln!(
+        "{} control steps: {steps_per_s:.0} steps/s with 5 cameras of 128 px ({render_ms_per_step:.2} ms rendering per step); one demo generated and written in {episode_gen_s:.2} s",
+        steps
+    );
+    if args.json {
+        println!("{report}");
+    }
+    Ok(())
+}
