@@ -22,6 +22,8 @@ use crate::world::{FINGER_OPEN, PHYSICS_DT, SUBSTEPS, World};
 
 /// Control steps the gripper takes to open or close.
 const GRIPPER_STEPS: usize = 4;
+/// Half thickness of a drawer handle (the fingers stop on it).
+pub const HANDLE_HALF: f64 = 0.01;
 /// Control steps objects get to settle after a release.
 const SETTLE_STEPS: usize = 30;
 
@@ -257,14 +259,20 @@ impl Env {
     fn graspable_between_fingers(&self) -> Option<(usize, f64)> {
         let tcp_inv = self.world.tcp().inverse();
         self.world.objects.iter().enumerate().find_map(|(i, o)| {
-            if o.spec.role != ObjectRole::Graspable {
-                return None;
-            }
-            let c = tcp_inv.transform_point(self.world.object_pose(i).translation);
-            let half = match o.spec.shape {
-                ObjectShape::Cuboid { half } => half[0].min(half[1]),
-                ObjectShape::Sphere { radius } => radius,
+            let pose = self.world.object_pose(i);
+            let (point, half) = match (o.spec.role, o.spec.shape) {
+                (ObjectRole::Sliding { handle, .. }, _) => {
+                    (pose.transform_point(handle.into()), HANDLE_HALF)
+                }
+                (ObjectRole::Graspable, ObjectShape::Cuboid { half }) => {
+                    (pose.translation, half[0].min(half[1]))
+                }
+                (ObjectRole::Graspable, ObjectShape::Sphere { radius }) => {
+                    (pose.translation, radius)
+                }
+                _ => return None,
             };
+            let c = tcp_inv.transform_point(point);
             let inside = c.x.abs() < FINGER_OPEN && c.y.abs() < 0.02 && c.z.abs() < 0.03;
             (inside && half < FINGER_OPEN).then_some((i, half))
         })

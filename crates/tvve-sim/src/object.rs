@@ -39,7 +39,7 @@ impl ObjectShape {
 }
 
 /// How an object takes part in the simulation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ObjectRole {
     /// Moved by physics and graspable.
     Graspable,
@@ -47,6 +47,16 @@ pub enum ObjectRole {
     Fixed,
     /// A visual marker (like RLBench's target spheres): rendered, not collidable.
     Marker,
+    /// A part on a prismatic joint (a drawer): grasped at its handle, it slides along `axis`
+    /// (world, unit) between 0 and `travel` metres from where it was created.
+    Sliding {
+        /// Direction of opening, world frame, unit length.
+        axis: [f64; 3],
+        /// Maximum opening, metres.
+        travel: f64,
+        /// The handle's centre in the object's frame (where the gripper grasps it).
+        handle: [f64; 3],
+    },
 }
 
 /// Everything needed to create an object.

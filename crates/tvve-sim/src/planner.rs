@@ -31,7 +31,12 @@ pub fn plan_motion(
     ignore_collisions: bool,
 ) -> Result<Vec<JointVector>, InvalidAction> {
     let start = world.arm.q;
-    let ik = IkOptions::default();
+    // Restarts cost time only when a solve fails; near the edge of the workspace they matter.
+    let ik = IkOptions {
+        restarts: 48,
+        max_iterations: 400,
+        ..IkOptions::default()
+    };
     let goal = solve_ik(&world.kinematics, target, &start, &ik)
         .map_err(|e| InvalidAction::Unreachable(e.to_string()))?;
     let free =

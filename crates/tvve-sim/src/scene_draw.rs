@@ -5,6 +5,7 @@
 use tvve_geom::Pose;
 
 use crate::arm_shape::{ArmPart, arm_parts};
+use crate::object::ObjectRole;
 use crate::raster::{DrawItem, Material, Mesh, Texture};
 use crate::world::{TABLE_CENTRE, TABLE_HALF, TABLE_TOP_Z, World};
 
@@ -21,6 +22,7 @@ pub struct SceneMeshes {
     floor: (Mesh, Material, Pose),
     wall: (Mesh, Material, Pose),
     objects: Vec<(Mesh, Material)>,
+    handle: (Mesh, Material),
     arm_material: Material,
     /// Capsule meshes per arm part index (links are rigid, so their lengths never change).
     arm_meshes: Vec<Mesh>,
@@ -94,6 +96,10 @@ impl SceneMeshes {
             floor,
             wall,
             objects,
+            handle: (
+                Mesh::cuboid([0.012, 0.06, 0.012]),
+                Material::solid([0.25, 0.25, 0.28]),
+            ),
             arm_material: Material::solid([0.92, 0.92, 0.92]),
             arm_meshes,
         }
@@ -122,12 +128,26 @@ impl SceneMeshes {
             },
         ];
         for (i, (mesh, material)) in self.objects.iter().enumerate() {
+            let pose = world.object_pose(i);
+            let object_id = world.objects[i].mask_id;
             items.push(DrawItem {
                 mesh,
-                pose: world.object_pose(i),
+                pose,
                 material,
-                object_id: world.objects[i].mask_id,
+                object_id,
             });
+            if let ObjectRole::Sliding { handle, .. } = world.objects[i].spec.role {
+                let at = Pose {
+                    rotation: pose.rotation,
+                    translation: pose.transform_point(handle.into()),
+                };
+                items.push(DrawItem {
+                    mesh: &self.handle.0,
+                    pose: at,
+                    material: &self.handle.1,
+                    object_id,
+                });
+            }
         }
         if with_arm {
             for (part, mesh) in arm_parts(world, &world.arm.q, world.arm.finger)

@@ -39,6 +39,8 @@ pub struct WorldObject {
     pub collider: Option<ColliderHandle>,
     /// Id written into camera masks.
     pub mask_id: u32,
+    /// The pose it was created at (sliding parts move relative to it).
+    pub origin: Pose,
 }
 
 /// The arm's state.
@@ -66,6 +68,8 @@ pub struct World {
     pub arm: ArmState,
     /// Collider of the table top (the arm's base link rests on it).
     pub table: ColliderHandle,
+    /// The object the instruction names (set by the task at init).
+    pub target: Option<usize>,
 }
 
 /// Where RLBench's Panda stands: on the table, behind the workspace, facing +x.
@@ -106,6 +110,7 @@ impl World {
                 held: None,
             },
             table,
+            target: None,
         }
     }
 
@@ -115,6 +120,7 @@ impl World {
         let builder = match spec.role {
             ObjectRole::Graspable => RigidBodyBuilder::dynamic().pose(pose).ccd_enabled(true),
             ObjectRole::Fixed | ObjectRole::Marker => RigidBodyBuilder::fixed().pose(pose),
+            ObjectRole::Sliding { .. } => RigidBodyBuilder::kinematic_position_based().pose(pose),
         };
         let body = self.physics.bodies.insert(builder);
         let collider = (spec.role != ObjectRole::Marker).then(|| {
@@ -132,6 +138,7 @@ impl World {
         });
         let mask_id = 10 + self.objects.len() as u32;
         self.objects.push(WorldObject {
+            origin: spec.pose,
             spec,
             body,
             collider,
@@ -159,8 +166,15 @@ impl World {
     /// that nothing blew up.
     pub fn control_step(&mut self) -> Result<(), SimError> {
         if let Some((i, rel)) = self.arm.held {
-            let pose = to_rapier(&self.tcp().compose(&rel));
-            self.physics.bodies[self.objects[i].body].set_next_kinematic_position(pose);
+            let carried = self.tcp().compose(&rel);
+            let pose = match self.objects[i].spec.role {
+                // A drawer only follows the tool's motion along its rail.
+                ObjectRole::Sliding { axis, travel, .. } => {
+                    self.slide_to(i, axis, travel, &carried)
+                }
+                _ => carried,
+            };
+            self.physics.bodies[self.objects[i].body].set_next_kinematic_position(to_rapier(&pose));
         }
         for _ in 0..SUBSTEPS {
             self.physics.step();
@@ -183,17 +197,46 @@ impl World {
         Ok(())
     }
 
+    /// How far sliding object `i` is open, metres along its axis (0 for other objects).
+    pub fn opening(&self, i: usize) -> f64 {
+        match self.objects[i].spec.role {
+            ObjectRole::Sliding { axis, .. } => (self.object_pose(i).translation
+                - self.objects[i].origin.translation)
+                .dot(&nalgebra::Vector3::from(axis)),
+            _ => 0.0,
+        }
+    }
+
+    /// The pose of a sliding object whose carried pose is `carried`: its origin moved along the
+    /// rail by the projection of the displacement, clamped to `[0, travel]`.
+    fn slide_to(&self, i: usize, axis: [f64; 3], travel: f64, carried: &Pose) -> Pose {
+        let origin = self.objects[i].origin;
+        let axis = nalgebra::Vector3::from(axis);
+        let d = (carried.translation - origin.translation)
+            .dot(&axis)
+            .clamp(0.0, travel);
+        Pose {
+            rotation: origin.rotation,
+            translation: origin.translation + axis * d,
+        }
+    }
+
     /// Attaches object `i` to the tool at its current relative pose.
     pub fn attach(&mut self, i: usize) {
         let rel = self.tcp().inverse().compose(&self.object_pose(i));
         let body = &mut self.physics.bodies[self.objects[i].body];
-        body.set_body_type(RigidBodyType::KinematicPositionBased, true);
+        if body.is_dynamic() {
+            body.set_body_type(RigidBodyType::KinematicPositionBased, true);
+        }
         self.arm.held = Some((i, rel));
     }
 
     /// Releases the held object (it falls and settles under physics).
     pub fn release(&mut self) {
         if let Some((i, _)) = self.arm.held.take() {
+            if !matches!(self.objects[i].spec.role, ObjectRole::Graspable) {
+                return;
+            }
             let body = &mut self.physics.bodies[self.objects[i].body];
             body.set_body_type(RigidBodyType::Dynamic, true);
             body.set_linvel(Vector::ZERO, true);

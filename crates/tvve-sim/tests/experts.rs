@@ -10,13 +10,13 @@ fn blind() -> EnvOptions {
     }
 }
 
-/// Expert success over seeds (CI runs 50 per task in release in `tvve bench sim`; here 20).
+/// Expert success over 50 seeds per task (the issue asks for >= 95 %), and a do-nothing policy fails.
 #[test]
 fn experts_succeed_and_doing_nothing_fails() {
     for task in all_tasks() {
         let name = task.name();
         let mut ok = 0;
-        let n = 20;
+        let n = 50;
         for seed in 0..n {
             let t = task_by_name(name).unwrap();
             let variation = seed as usize % t.variations();

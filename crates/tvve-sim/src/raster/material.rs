@@ -1,5 +1,6 @@
-//! Procedural materials: a colour evaluated at a WORLD point (so a table's checker or a wall's
-//! stripes stay put whatever moves), with solid, checker, stripe and seeded value-noise textures.
+//! Appearance: procedural materials, a colour evaluated at a WORLD point (so a table's checker or
+//! a wall's stripes stay put whatever moves), with solid, checker, stripe and seeded value-noise
+//! textures; and the [`Lighting`] (Lambert + ambient) that shades them.
 
 /// How a material mixes its two colours over space.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,8 +64,7 @@ impl Material {
                 }
                 let parity = world
                     .iter()
-                    .map(|&c| (c / size).floor() as i64)
-                    .sum::<i64>();
+                    .fold(0i64, |a, &c| a.wrapping_add(floor_i64(c / size)));
                 return self.pick(parity);
             }
             Texture::Stripes { width, axis } => {
@@ -97,6 +97,51 @@ impl Material {
     }
 }
 
+/// A directional light plus ambient term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lighting {
+    /// Direction towards the light, world frame (normalised when used).
+    pub direction: [f32; 3],
+    /// Light colour (multiplies the Lambert term).
+    pub colour: [f32; 3],
+    /// Ambient intensity added to the Lambert term.
+    pub ambient: f32,
+}
+
+impl Default for Lighting {
+    /// White light from above the front of the table (+x, slightly +y, mostly +z), ambient 0.35.
+    fn default() -> Self {
+        Lighting {
+            direction: [0.45, 0.2, 0.87],
+            colour: [1.0, 1.0, 1.0],
+            ambient: 0.35,
+        }
+    }
+}
+
+impl Lighting {
+    /// `clamp(base * (max(0, n.l) * colour + ambient))` as u8, with `normal` (any length; zero
+    /// means no Lambert term) and the unit `towards_light` in the same axes.
+    pub(super) fn shade(
+        &self,
+        base: [f32; 3],
+        normal: [f32; 3],
+        towards_light: [f32; 3],
+    ) -> [u8; 3] {
+        let dot = |a: [f32; 3], b: [f32; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let len = dot(normal, normal).sqrt();
+        let lambert = if len > 0.0 {
+            (dot(normal, towards_light) / len).max(0.0)
+        } else {
+            0.0
+        };
+        std::array::from_fn(|k| {
+            let c = base[k] * (lambert * self.colour[k] + self.ambient);
+            (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+        })
+    }
+}
+
 /// Trilinearly interpolated (smoothstep-eased) hashed lattice values in `[0, 1]`.
 fn value_noise(p: [f32; 3], seed: u64) -> f32 {
     let i = p.map(floor_i64);
@@ -105,7 +150,14 @@ fn value_noise(p: [f32; 3], seed: u64) -> f32 {
         t * t * (3.0 - 2.0 * t)
     });
     let seed = mix(seed ^ 0x5851_F42D_4C95_7F2D);
-    let corner = |dx: i64, dy: i64, dz: i64| lattice(i[0] + dx, i[1] + dy, i[2] + dz, seed);
+    let corner = |dx: i64, dy: i64, dz: i64| {
+        lattice(
+            i[0].wrapping_add(dx),
+            i[1].wrapping_add(dy),
+            i[2].wrapping_add(dz),
+            seed,
+        )
+    };
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
     let x00 = lerp(corner(0, 0, 0), corner(1, 0, 0), f[0]);
     let x10 = lerp(corner(0, 1, 0), corner(1, 1, 0), f[0]);
@@ -126,7 +178,11 @@ fn lattice(x: i64, y: i64, z: i64, seed: u64) -> f32 {
 /// `floor(x)` as an integer without a libm call (saturating far out; NaN gives 0).
 fn floor_i64(x: f32) -> i64 {
     let t = x as i64;
-    if (t as f32) > x { t - 1 } else { t }
+    if (t as f32) > x {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
 }
 
 /// SplitMix64's finaliser: a cheap, well-mixing 64-bit hash.
@@ -216,5 +272,29 @@ mod tests {
         }
         assert!(differs > 450, "seeds should give different patterns");
         assert!(hi - lo > 0.5, "noise should span the palette: {lo}..{hi}");
+    }
+
+    #[test]
+    fn extreme_points_do_not_panic() {
+        let textures = [
+            Texture::Checker { size: 1e-3 },
+            Texture::Stripes {
+                width: 1e-3,
+                axis: 9,
+            },
+            Texture::Noise {
+                scale: 1e-3,
+                seed: 1,
+            },
+        ];
+        for t in textures {
+            for p in [
+                [1e30, -1e30, 0.0],
+                [f32::NAN, f32::INFINITY, -f32::INFINITY],
+            ] {
+                let c = with(t).colour_at(p);
+                assert!(c.iter().all(|v| v.is_nan() || (0.0..=1.0).contains(v)));
+            }
+        }
     }
 }

@@ -1,8 +1,13 @@
-//! Triangle meshes in an object's local frame and the primitive shapes of the simulator
-//! (cuboid, sphere, cylinder, capsule, plane). Every closed primitive is watertight by position,
-//! winds its triangles counter-clockwise seen from outside, and carries outward unit normals.
+//! Triangle meshes in an object's local frame, the primitive shapes of the simulator (cuboid,
+//! sphere, cylinder, capsule, plane), and [`DrawItem`], a mesh placed in the world. Every closed
+//! primitive is watertight by position, winds its triangles counter-clockwise seen from outside,
+//! and carries outward unit normals.
 
 use std::f32::consts::PI;
+
+use tvve_geom::Pose;
+
+use super::Material;
 
 /// An indexed triangle mesh in its object's local frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -13,6 +18,19 @@ pub struct Mesh {
     pub normals: Vec<[f32; 3]>,
     /// Vertex indices, counter-clockwise seen from the side the normals point to.
     pub triangles: Vec<[u32; 3]>,
+}
+
+/// One mesh instance to draw.
+#[derive(Debug, Clone, Copy)]
+pub struct DrawItem<'a> {
+    /// The geometry, in its local frame.
+    pub mesh: &'a Mesh,
+    /// Local-to-world transform.
+    pub pose: Pose,
+    /// The surface colour, evaluated at world points.
+    pub material: &'a Material,
+    /// Written to the mask where this item is visible; 0 is reserved for "nothing".
+    pub object_id: u32,
 }
 
 /// One point of a surface-of-revolution profile: radius, height, and the normal's radial and

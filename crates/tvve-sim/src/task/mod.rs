@@ -1,9 +1,11 @@
 //! Tasks: what to build, what counts as success, and how an expert solves it (RLBench's `Task`
 //! with its variations, instruction phrasings and waypoint-based demos).
 
+mod open_drawer;
 mod pick_and_lift;
 mod reach_target;
 
+pub use open_drawer::OpenDrawer;
 pub use pick_and_lift::PickAndLift;
 pub use reach_target::ReachTarget;
 
@@ -37,7 +39,11 @@ pub trait Task: Send + Sync {
 
 /// Every task, by name.
 pub fn all_tasks() -> Vec<Box<dyn Task>> {
-    vec![Box::new(ReachTarget), Box::new(PickAndLift)]
+    vec![
+        Box::new(ReachTarget),
+        Box::new(PickAndLift),
+        Box::new(OpenDrawer),
+    ]
 }
 
 /// The task called `name`.

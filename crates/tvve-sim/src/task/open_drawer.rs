@@ -1,0 +1,164 @@
+//! `open_drawer` (RLBench): a cabinet with a bottom, middle and top drawer on prismatic rails;
+//! the variation names the drawer. The expert approaches the handle horizontally, grasps it and
+//! pulls; success when the named drawer is open by at least [`OPEN_ENOUGH`].
+
+use tvve_geom::{Quaternion, SeededRng};
+
+use super::{ExpertAction, Task, action, pose};
+use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
+use crate::raster::{Material, Texture};
+use crate::robot::{HOME, IkOptions, solve_ik};
+use crate::world::TABLE_TOP_Z;
+use crate::{SimError, World};
+
+/// Drawer names by variation.
+const DRAWERS: [&str; 3] = ["bottom", "middle", "top"];
+/// Half sides of one drawer box (depth along x, width along y, height).
+const DRAWER_HALF: [f64; 3] = [0.12, 0.14, 0.025];
+/// Height of each drawer's centre above the table.
+const DRAWER_Z: [f64; 3] = [0.1, 0.155, 0.21];
+/// How far a drawer can open, and how far counts as open.
+const TRAVEL: f64 = 0.22;
+/// Opening that counts as success.
+pub const OPEN_ENOUGH: f64 = 0.15;
+
+/// The task.
+pub struct OpenDrawer;
+
+/// The gripper pointing along +x (towards the cabinet) with the fingers opening vertically, in
+/// its two rolls (fingers' x axis up or down).
+fn facing_cabinet(up: bool) -> Quaternion {
+    use nalgebra::{Matrix3, Vector3};
+    let r = if up {
+        Matrix3::from_columns(&[Vector3::z(), -Vector3::y(), Vector3::x()])
+    } else {
+        Matrix3::from_columns(&[-Vector3::z(), Vector3::y(), Vector3::x()])
+    };
+    Quaternion::from_matrix(&r)
+}
+
+impl Task for OpenDrawer {
+    fn name(&self) -> &'static str {
+        "open_drawer"
+    }
+
+    fn variations(&self) -> usize {
+        DRAWERS.len()
+    }
+
+    fn instructions(&self, variation: usize) -> Vec<String> {
+        let d = DRAWERS[variation % DRAWERS.len()];
+        vec![
+            format!("open the {d} drawer"),
+            format!("grip the {d} handle and pull the {d} drawer open"),
+            format!("slide the {d} drawer open"),
+        ]
+    }
+
+    fn init(
+        &self,
+        world: &mut World,
+        rng: &mut SeededRng,
+        variation: usize,
+    ) -> Result<(), SimError> {
+        if variation >= self.variations() {
+            return Err(SimError::Task {
+                task: self.name().into(),
+                problem: format!("variation {variation} of {}", self.variations()),
+            });
+        }
+        // The cabinet's front face is at `front`, facing the robot (-x); drawers open towards it.
+        let front = rng.uniform(0.34, 0.42);
+        let y = rng.uniform(-0.15, 0.15);
+        let wood = Material {
+            base: [0.55, 0.4, 0.3],
+            alt: [0.5, 0.36, 0.27],
+            texture: Texture::Stripes {
+                width: 0.03,
+                axis: 2,
+            },
+        };
+        let carcass_half = [DRAWER_HALF[0] + 0.01, DRAWER_HALF[1] + 0.02, 0.125];
+        world.add(ObjectSpec {
+            name: "cabinet".into(),
+            shape: ObjectShape::Cuboid { half: carcass_half },
+            material: wood.clone(),
+            // Set back so that the drawers' fronts stick out 1 cm: nothing overlaps when closed.
+            pose: pose(
+                [
+                    front + carcass_half[0] + 0.01,
+                    y,
+                    TABLE_TOP_Z + carcass_half[2],
+                ],
+                Quaternion::IDENTITY,
+            ),
+            role: ObjectRole::Fixed,
+        });
+        for (k, name) in DRAWERS.iter().enumerate() {
+            let index = world.add(ObjectSpec {
+                name: format!("drawer_{name}"),
+                shape: ObjectShape::Cuboid { half: DRAWER_HALF },
+                material: Material {
+                    base: [0.7, 0.55, 0.42],
+                    alt: [0.7, 0.55, 0.42],
+                    texture: Texture::Solid,
+                },
+                pose: pose(
+                    [front + DRAWER_HALF[0] - 0.01, y, TABLE_TOP_Z + DRAWER_Z[k]],
+                    Quaternion::IDENTITY,
+                ),
+                role: ObjectRole::Sliding {
+                    axis: [-1.0, 0.0, 0.0],
+                    travel: TRAVEL,
+                    handle: [-DRAWER_HALF[0] - 0.03, 0.0, 0.0],
+                },
+            });
+            if k == variation {
+                world.target = Some(index);
+            }
+        }
+        Ok(())
+    }
+
+    fn success(&self, world: &World) -> bool {
+        world
+            .target
+            .is_some_and(|i| world.opening(i) >= OPEN_ENOUGH)
+    }
+
+    fn expert(&self, world: &World) -> Vec<ExpertAction> {
+        let Some(i) = world.target else {
+            return Vec::new();
+        };
+        let ObjectRole::Sliding { handle, .. } = world.objects[i].spec.role else {
+            return Vec::new();
+        };
+        let h = world.object_pose(i).transform_point(handle.into());
+        let points = [
+            [h.x - 0.1, h.y, h.z],
+            [h.x, h.y, h.z],
+            [h.x - 0.18, h.y, h.z],
+        ];
+        // Take the roll the arm can reach at all three points (the Panda's wrist limits make one
+        // of them unreachable near the top and bottom of the cabinet).
+        let reachable = |grip: Quaternion| {
+            let ik = IkOptions {
+                restarts: 16,
+                ..IkOptions::default()
+            };
+            points
+                .iter()
+                .all(|p| solve_ik(&world.kinematics, &pose(*p, grip), &HOME, &ik).is_ok())
+        };
+        let grip = [true, false]
+            .map(facing_cabinet)
+            .into_iter()
+            .find(|g| reachable(*g))
+            .unwrap_or(facing_cabinet(true));
+        vec![
+            action(points[0], grip, true, false),
+            action(points[1], grip, false, true),
+            action(points[2], grip, false, true),
+        ]
+    }
+}
