@@ -22,6 +22,8 @@ use crate::world::{FINGER_OPEN, PHYSICS_DT, SUBSTEPS, World};
 
 /// Control steps the gripper takes to open or close.
 const GRIPPER_STEPS: usize = 4;
+/// RLBench's episode length: at most this many policy steps (keyframe actions).
+pub const MAX_POLICY_STEPS: usize = 25;
 /// Half thickness of a drawer handle (the fingers stop on it).
 pub const HANDLE_HALF: f64 = 0.01;
 /// Control steps objects get to settle after a release.
@@ -72,6 +74,7 @@ pub struct Env {
     recording: bool,
     frames: Vec<SimFrame>,
     ignore_collisions: bool,
+    policy_steps: usize,
 }
 
 impl Env {
@@ -95,6 +98,7 @@ impl Env {
             recording: false,
             frames: Vec::new(),
             ignore_collisions: false,
+            policy_steps: 0,
         })
     }
 
@@ -116,6 +120,11 @@ impl Env {
     /// The frames recorded so far (taken out).
     pub fn take_frames(&mut self) -> Vec<SimFrame> {
         std::mem::take(&mut self.frames)
+    }
+
+    /// Policy steps taken so far.
+    pub fn policy_steps(&self) -> usize {
+        self.policy_steps
     }
 
     /// Whether the task is solved.
@@ -185,6 +194,12 @@ impl Env {
     /// Executes one keyframe action; returns whether the task is solved afterwards. An invalid
     /// action is an error (the episode ends as a failure); so is a physics blow-up.
     pub fn step(&mut self, action: &[f64; 9]) -> Result<bool, SimError> {
+        if self.policy_steps >= MAX_POLICY_STEPS {
+            return Err(SimError::EpisodeOver {
+                steps: MAX_POLICY_STEPS,
+            });
+        }
+        self.policy_steps += 1;
         let action = Action::parse(action, &self.options.bounds)?;
         let path = plan_motion(&self.world, &action.pose, action.ignore_collisions)?;
         self.ignore_collisions = action.ignore_collisions;

@@ -59,6 +59,12 @@ pub enum SimError {
         /// What is wrong.
         problem: String,
     },
+    /// The episode already used its [`crate::MAX_POLICY_STEPS`] policy steps.
+    #[error("episode over: {steps} policy steps taken")]
+    EpisodeOver {
+        /// The limit.
+        steps: usize,
+    },
     /// A camera could not be built.
     #[error(transparent)]
     Geom(#[from] tvve_geom::GeomError),

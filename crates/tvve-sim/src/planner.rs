@@ -21,8 +21,10 @@ const MAX_STEP_M: f64 = 0.025;
 const MAX_STEP_RAD: f64 = 0.15;
 /// Joint travel per control step.
 const MAX_STEP_JOINT: f64 = 0.1;
-/// Height of the detour waypoint above the higher end of the motion.
-const DETOUR_LIFT: f64 = 0.15;
+/// Heights of the detour above the higher end of the motion, tried in turn.
+const DETOUR_LIFTS: [f64; 3] = [0.15, 0.3, 0.45];
+/// No detour goes above this height (the top of RLBench's workspace).
+const MAX_DETOUR_Z: f64 = 1.55;
 
 /// Plans the motion to `target`; `finger` is the opening during the motion.
 pub fn plan_motion(
@@ -50,20 +52,21 @@ pub fn plan_motion(
     if free(&direct) {
         return Ok(direct);
     }
+    // Detour: straight up, across, straight down, at increasing heights.
     let from = world.kinematics.tcp(&start);
-    let lift = from.translation.z.max(target.translation.z) + DETOUR_LIFT;
-    let via = Pose {
-        rotation: target.rotation,
-        translation: Vector3::new(
-            (from.translation.x + target.translation.x) / 2.0,
-            (from.translation.y + target.translation.y) / 2.0,
-            lift,
-        ),
-    };
-    if let Ok(via_q) = solve_ik(&world.kinematics, &via, &start, &ik) {
-        let mut path = joint_path(&start, &via_q);
-        path.extend(joint_path(&via_q, &goal));
-        if free(&path) {
+    for lift in DETOUR_LIFTS {
+        let z = (from.translation.z.max(target.translation.z) + lift).min(MAX_DETOUR_Z);
+        let up = Pose {
+            rotation: from.rotation,
+            translation: Vector3::new(from.translation.x, from.translation.y, z),
+        };
+        let over = Pose {
+            rotation: target.rotation,
+            translation: Vector3::new(target.translation.x, target.translation.y, z),
+        };
+        if let Some(path) = segments(world, &start, &[up, over, *target], &ik)
+            && free(&path)
+        {
             return Ok(path);
         }
     }
@@ -76,6 +79,26 @@ pub fn plan_motion(
         target.translation.y,
         target.translation.z
     )))
+}
+
+/// A path through tool poses in turn: each leg straight when it can be, else in joint space.
+fn segments(
+    world: &World,
+    start: &JointVector,
+    poses: &[Pose],
+    ik: &IkOptions,
+) -> Option<Vec<JointVector>> {
+    let mut q = *start;
+    let mut path = Vec::new();
+    for p in poses {
+        let leg = match cartesian_path(world, &q, p) {
+            Some(leg) => leg,
+            None => joint_path(&q, &solve_ik(&world.kinematics, p, &q, ik).ok()?),
+        };
+        q = *leg.last()?;
+        path.extend(leg);
+    }
+    Some(path)
 }
 
 /// The tool moving on a straight line (position lerp, rotation slerp), IK at each step from the

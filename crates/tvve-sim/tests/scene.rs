@@ -170,3 +170,100 @@ fn a_generated_demo_reads_back_with_the_experts_keyframes() {
     assert!(cloud.len() > 4 * 32 * 32 / 2);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_physics_blow_up_is_reported_not_ignored() {
+    let mut env = Env::new(
+        task_by_name("pick_and_lift").unwrap(),
+        0,
+        0,
+        EnvOptions {
+            render: false,
+            ..EnvOptions::default()
+        },
+    )
+    .unwrap();
+    let block = env.world.find("block").unwrap();
+    let body = env.world.objects[block].body;
+    env.world.physics.bodies[body]
+        .set_translation(rapier3d::prelude::Vector::new(f32::NAN, 0.0, 1.0), true);
+    assert!(matches!(
+        env.world.control_step(),
+        Err(SimError::PhysicsBlowUp { .. })
+    ));
+}
+
+#[test]
+fn episodes_end_after_25_policy_steps() {
+    let mut env = Env::new(
+        task_by_name("reach_target").unwrap(),
+        0,
+        0,
+        EnvOptions {
+            render: false,
+            ..EnvOptions::default()
+        },
+    )
+    .unwrap();
+    let t = env.world.tcp();
+    let q = t.rotation.to_xyzw();
+    let stay = [
+        t.translation.x,
+        t.translation.y,
+        t.translation.z,
+        q[0],
+        q[1],
+        q[2],
+        q[3],
+        1.0,
+        1.0,
+    ];
+    for _ in 0..tvve_sim::MAX_POLICY_STEPS {
+        env.step(&stay).unwrap();
+    }
+    assert!(matches!(
+        env.step(&stay),
+        Err(SimError::EpisodeOver { steps: 25 })
+    ));
+}
+
+#[test]
+fn collision_checked_paths_detour_around_obstacles() {
+    use tvve_sim::{ObjectRole, ObjectShape, ObjectSpec, World, in_collision, plan_motion};
+    let mut world = World::new();
+    // A 15 cm tall wall across the table between two low points.
+    world.add(ObjectSpec {
+        name: "wall".into(),
+        shape: ObjectShape::Cuboid {
+            half: [0.02, 0.25, 0.075],
+        },
+        material: tvve_sim::raster::Material::solid([0.5; 3]),
+        pose: tvve_geom::Pose::from_position_xyzw(
+            [0.2, 0.0, TABLE_TOP_Z + 0.075],
+            [0.0, 0.0, 0.0, 1.0],
+        )
+        .unwrap(),
+        role: ObjectRole::Fixed,
+    });
+    world.physics.step();
+    let down = tvve_sim::task::top_down(0.0);
+    let start = tvve_sim::task::pose([0.05, 0.0, TABLE_TOP_Z + 0.1], down);
+    let goal = tvve_sim::task::pose([0.35, 0.0, TABLE_TOP_Z + 0.1], down);
+    let path = plan_motion(&world, &start, true).unwrap();
+    world.arm.q = *path.last().unwrap();
+    assert!(!in_collision(&world, &world.arm.q));
+    // Ignoring collisions: straight through the wall.
+    let straight = plan_motion(&world, &goal, true).unwrap();
+    assert!(straight.iter().any(|q| in_collision(&world, q)));
+    // Checking collisions: a collision-free detour over it.
+    let detour = plan_motion(&world, &goal, false).unwrap();
+    assert!(detour.iter().all(|q| !in_collision(&world, q)));
+    let top = detour
+        .iter()
+        .map(|q| world.kinematics.tcp(q).translation.z)
+        .fold(f64::MIN, f64::max);
+    assert!(
+        top > TABLE_TOP_Z + 0.15,
+        "the detour rises over the wall (peak z {top})"
+    );
+}
