@@ -141,7 +141,7 @@ pub struct DataPointcloudArgs {
     /// Cameras to fuse, comma-separated (default: all in the episode).
     #[arg(long, value_delimiter = ',')]
     pub cameras: Vec<String>,
-    /// Crop to bounds: `none`, `rlbench` or `x0,y0,z0,x1,y1,z1`.
+    /// Crop to bounds: `none`, `rlbench`, `fit` or `x0,y0,z0,x1,y1,z1`.
     #[arg(long, default_value = "none")]
     pub bounds: String,
 }

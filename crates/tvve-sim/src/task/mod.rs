@@ -98,6 +98,27 @@ pub const COLOURS: [(&str, [f32; 3]); 6] = [
     ("magenta", [0.85, 0.1, 0.85]),
 ];
 
+/// An unknown variation is an error naming the task.
+pub fn check_variation(task: &dyn Task, variation: usize) -> Result<(), SimError> {
+    if variation >= task.variations() {
+        return Err(SimError::Task {
+            task: task.name().into(),
+            problem: format!("variation {variation} of {}", task.variations()),
+        });
+    }
+    Ok(())
+}
+
+/// `n` distinct colour indices: the variation's colour first, then seeded distractor colours.
+pub fn distinct_colours(rng: &mut SeededRng, variation: usize, n: usize) -> Vec<usize> {
+    let mut others: Vec<usize> = (0..COLOURS.len()).filter(|&c| c != variation).collect();
+    let mut out = vec![variation];
+    while out.len() < n && !others.is_empty() {
+        out.push(others.remove(rng.below(others.len())));
+    }
+    out
+}
+
 /// `n` distinct positions in the spawn rectangle, at least `min_gap` apart (seeded rejection).
 pub fn spawn_positions(
     rng: &mut SeededRng,

@@ -4,7 +4,7 @@
 
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::{ExpertAction, Task, action, pose};
+use super::{ExpertAction, Task, action, check_variation, pose};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::{Material, Texture};
 use crate::robot::{HOME, IkOptions, solve_ik};
@@ -61,12 +61,7 @@ impl Task for OpenDrawer {
         rng: &mut SeededRng,
         variation: usize,
     ) -> Result<(), SimError> {
-        if variation >= self.variations() {
-            return Err(SimError::Task {
-                task: self.name().into(),
-                problem: format!("variation {variation} of {}", self.variations()),
-            });
-        }
+        check_variation(self, variation)?;
         // The cabinet's front face is at `front`, facing the robot (-x); drawers open towards it.
         let front = rng.uniform(0.34, 0.42);
         let y = rng.uniform(-0.15, 0.15);

@@ -4,7 +4,10 @@
 
 use tvve_geom::SeededRng;
 
-use super::{COLOURS, ExpertAction, Task, action, spawn_positions, top_down};
+use super::{
+    COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, spawn_positions,
+    top_down,
+};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::{Material, Texture};
 use crate::world::TABLE_TOP_Z;
@@ -42,22 +45,10 @@ impl Task for PickAndLift {
         rng: &mut SeededRng,
         variation: usize,
     ) -> Result<(), SimError> {
-        if variation >= self.variations() {
-            return Err(SimError::Task {
-                task: self.name().into(),
-                problem: format!("variation {variation} of {}", self.variations()),
-            });
-        }
+        check_variation(self, variation)?;
         let spots = spawn_positions(rng, 3, (0.05, 0.35), (-0.25, 0.25), 0.12);
-        let mut others = (0..COLOURS.len())
-            .filter(|&c| c != variation)
-            .collect::<Vec<_>>();
-        for (k, p) in spots.iter().enumerate() {
-            let colour = if k == 0 {
-                variation
-            } else {
-                others.remove(rng.below(others.len()))
-            };
+        let colours = distinct_colours(rng, variation, spots.len());
+        for (k, (p, &colour)) in spots.iter().zip(&colours).enumerate() {
             let yaw = rng.uniform(-0.6, 0.6);
             world.add(ObjectSpec {
                 name: if k == 0 {

@@ -7,7 +7,7 @@ mod synth;
 use anyhow::{Context, Result};
 use serde_json::json;
 use tvve_data::{Episode, episode_keyframes};
-use tvve_geom::{PlyFormat, SceneBounds, write_ply};
+use tvve_geom::{PlyFormat, write_ply};
 
 use crate::cli::{DataKeyframesArgs, DataPointcloudArgs};
 
@@ -48,21 +48,7 @@ pub fn pointcloud(args: &DataPointcloudArgs) -> Result<()> {
     let total = cloud.len();
     let bounds = match args.bounds.as_str() {
         "none" => None,
-        "rlbench" => Some(SceneBounds::RLBENCH),
-        other => {
-            let v: Vec<f64> = other
-                .split(',')
-                .map(|t| {
-                    t.trim()
-                        .parse::<f64>()
-                        .with_context(|| format!("--bounds: {t:?} is not a number"))
-                })
-                .collect::<Result<_>>()?;
-            let flat: [f64; 6] = v.try_into().map_err(|_| {
-                anyhow::anyhow!("--bounds {other:?}: expected none, rlbench or 6 numbers")
-            })?;
-            Some(SceneBounds::from_flat(flat)?)
-        }
+        spec => Some(crate::view_spec::parse_bounds(spec, &cloud)?),
     };
     if let Some(b) = bounds {
         cloud.crop(&b).context("--bounds")?;
