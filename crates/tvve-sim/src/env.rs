@@ -14,6 +14,7 @@ use crate::SimError;
 use crate::action::Action;
 use crate::cameras::camera_calibrations;
 use crate::object::{ObjectRole, ObjectShape};
+use crate::perturb::{self, Perturbation, SceneLook, offset_calibration};
 use crate::planner::plan_motion;
 use crate::raster::{Lighting, Rasteriser, RgbdImage};
 use crate::scene_draw::SceneMeshes;
@@ -38,8 +39,10 @@ pub struct EnvOptions {
     pub render: bool,
     /// Workspace bounds for actions.
     pub bounds: SceneBounds,
-    /// Light colour (Colosseum's light_color factor varies it).
+    /// Light direction, colour and ambient term.
     pub lighting: Lighting,
+    /// Colosseum-style perturbation factors, drawn from the episode seed.
+    pub perturbations: Vec<Perturbation>,
 }
 
 impl Default for EnvOptions {
@@ -49,6 +52,7 @@ impl Default for EnvOptions {
             render: true,
             bounds: SceneBounds::RLBENCH,
             lighting: Lighting::default(),
+            perturbations: Vec::new(),
         }
     }
 }
@@ -75,6 +79,7 @@ pub struct Env {
     frames: Vec<SimFrame>,
     ignore_collisions: bool,
     policy_steps: usize,
+    look: SceneLook,
 }
 
 impl Env {
@@ -83,11 +88,15 @@ impl Env {
         task: Box<dyn Task>,
         seed: u64,
         variation: usize,
-        options: EnvOptions,
+        mut options: EnvOptions,
     ) -> Result<Env, SimError> {
         let mut world = World::new();
         task.init(&mut world, &mut SeededRng::new(seed), variation)?;
-        let meshes = SceneMeshes::new(&world);
+        let look = perturb::apply(&options.perturbations, seed, &mut world);
+        if options.perturbations.contains(&Perturbation::LightColor) {
+            options.lighting.colour = look.light;
+        }
+        let meshes = SceneMeshes::new(&world, &look);
         Ok(Env {
             world,
             task,
@@ -99,6 +108,7 @@ impl Env {
             frames: Vec::new(),
             ignore_collisions: false,
             policy_steps: 0,
+            look,
         })
     }
 
@@ -136,7 +146,10 @@ impl Env {
     pub fn observe(&mut self) -> Result<SimFrame, SimError> {
         let tcp = self.world.tcp();
         let size = self.options.image_size;
-        let calibrations = camera_calibrations(&tcp, size)?;
+        let calibrations: Vec<_> = camera_calibrations(&tcp, size)?
+            .into_iter()
+            .map(|(name, c)| (name, offset_calibration(&self.look, name, &c)))
+            .collect();
         let mut images = Vec::new();
         if self.options.render {
             let items = self.meshes.items(&self.world, true);

@@ -6,7 +6,8 @@ use tvve_geom::Pose;
 
 use crate::arm_shape::{ArmPart, arm_parts};
 use crate::object::ObjectRole;
-use crate::raster::{DrawItem, Material, Mesh, Texture};
+use crate::perturb::SceneLook;
+use crate::raster::{DrawItem, Material, Mesh};
 use crate::world::{TABLE_CENTRE, TABLE_HALF, TABLE_TOP_Z, World};
 
 /// Mask ids of the scene (objects start at 10, see [`crate::World::add`]).
@@ -30,17 +31,13 @@ pub struct SceneMeshes {
 
 impl SceneMeshes {
     /// Meshes for the current objects of `world`.
-    pub fn new(world: &World) -> Self {
+    pub fn new(world: &World, look: &SceneLook) -> Self {
         let at = |x: f64, y: f64, z: f64| {
             Pose::from_position_xyzw([x, y, z], [0.0, 0.0, 0.0, 1.0]).expect("constant")
         };
         let table = (
             Mesh::cuboid(TABLE_HALF.map(|h| h as f32)),
-            Material {
-                base: [0.62, 0.45, 0.3],
-                alt: [0.5, 0.36, 0.24],
-                texture: Texture::Checker { size: 0.1 },
-            },
+            look.table.clone(),
             at(
                 TABLE_CENTRE[0],
                 TABLE_CENTRE[1],
@@ -63,18 +60,7 @@ impl SceneMeshes {
             ],
         )
         .expect("constant");
-        let wall = (
-            Mesh::plane(1.5, 4.0),
-            Material {
-                base: [0.8, 0.8, 0.78],
-                alt: [0.7, 0.7, 0.68],
-                texture: Texture::Stripes {
-                    width: 0.2,
-                    axis: 1,
-                },
-            },
-            wall_pose,
-        );
+        let wall = (Mesh::plane(1.5, 4.0), look.wall.clone(), wall_pose);
         let objects = world
             .objects
             .iter()

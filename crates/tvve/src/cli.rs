@@ -69,6 +69,10 @@ pub struct SimGenArgs {
     /// Camera image size.
     #[arg(long, default_value_t = 128)]
     pub size: usize,
+    /// Colosseum-style perturbations, comma-separated: light_color, table_color, table_texture,
+    /// background_texture, distractor, camera_pose (or `all`). Each is drawn from the seed.
+    #[arg(long, value_delimiter = ',')]
+    pub perturb: Vec<String>,
 }
 
 #[derive(Debug, Args)]
@@ -85,6 +89,10 @@ pub struct SimShowArgs {
     /// Camera image size.
     #[arg(long, default_value_t = 128)]
     pub size: usize,
+    /// Colosseum-style perturbations, comma-separated: light_color, table_color, table_texture,
+    /// background_texture, distractor, camera_pose (or `all`). Each is drawn from the seed.
+    #[arg(long, value_delimiter = ',')]
+    pub perturb: Vec<String>,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,

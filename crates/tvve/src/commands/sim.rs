@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use tvve_data::{RgbImage, write_episode, write_rgb_png};
 use tvve_sim::task::{Task, all_tasks, task_by_name};
-use tvve_sim::{Env, EnvOptions, record_expert};
+use tvve_sim::{Env, EnvOptions, Perturbation, record_expert};
 
 use crate::cli::{BenchSimArgs, SimGenArgs, SimShowArgs, SimTasksArgs};
 
@@ -18,14 +18,34 @@ fn task(name: &str) -> Result<Box<dyn Task>> {
     })
 }
 
+/// The `--perturb` list as factors (`all` for every one).
+fn perturbations(names: &[String]) -> Result<Vec<Perturbation>> {
+    let mut out = Vec::new();
+    for n in names.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
+        if n == "all" {
+            out.extend(Perturbation::ALL);
+            continue;
+        }
+        out.push(Perturbation::from_name(n).ok_or_else(|| {
+            let names: Vec<_> = Perturbation::ALL.iter().map(|p| p.name()).collect();
+            anyhow!(
+                "--perturb {n:?}: unknown factor; factors: {}, all",
+                names.join(", ")
+            )
+        })?);
+    }
+    Ok(out)
+}
+
 /// `tvve sim tasks [--json]`.
 pub fn tasks(args: &SimTasksArgs) -> Result<()> {
     let list: Vec<_> = all_tasks()
         .iter()
         .map(|t| json!({"name": t.name(), "variations": t.variations(), "example_instruction": t.instructions(0)[0]}))
         .collect();
+    let factors: Vec<_> = Perturbation::ALL.iter().map(|p| p.name()).collect();
     if args.json {
-        println!("{}", json!({"tasks": list}));
+        println!("{}", json!({"tasks": list, "perturbations": factors}));
     } else {
         for t in all_tasks() {
             eprintln!(
@@ -59,6 +79,7 @@ pub fn gen_demos(args: &SimGenArgs) -> Result<()> {
     bar.set_message(format!("generating {}", args.task));
     let options = EnvOptions {
         image_size: args.size,
+        perturbations: perturbations(&args.perturb)?,
         ..EnvOptions::default()
     };
     let (mut written, mut seed, mut skipped) = (0, args.seed, 0);
@@ -101,6 +122,7 @@ pub fn show(args: &SimShowArgs) -> Result<()> {
         args.variation,
         EnvOptions {
             image_size: args.size,
+            perturbations: perturbations(&args.perturb)?,
             ..EnvOptions::default()
         },
     )?;
