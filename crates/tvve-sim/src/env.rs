@@ -91,6 +91,7 @@ impl Env {
         mut options: EnvOptions,
     ) -> Result<Env, SimError> {
         let mut world = World::new();
+        world.variation = variation;
         task.init(&mut world, &mut SeededRng::new(seed), variation)?;
         let look = perturb::apply(&options.perturbations, seed, &mut world);
         if options.perturbations.contains(&Perturbation::LightColor) {

@@ -47,6 +47,9 @@ pub enum ObjectRole {
     Fixed,
     /// A visual marker (like RLBench's target spheres): rendered, not collidable.
     Marker,
+    /// A push button: rendered, not collidable; pressed when the tool centre comes within
+    /// 1 cm of its top face, inside its footprint (the world logs the order of presses).
+    Button,
     /// A part on a prismatic joint (a drawer): grasped at its handle, it slides along `axis`
     /// (world, unit) between 0 and `travel` metres from where it was created.
     Sliding {

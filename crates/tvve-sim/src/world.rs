@@ -70,6 +70,10 @@ pub struct World {
     pub table: ColliderHandle,
     /// The object the instruction names (set by the task at init).
     pub target: Option<usize>,
+    /// Buttons in the order they were first pressed.
+    pub pressed: Vec<usize>,
+    /// The episode's variation (set before the task's `init`).
+    pub variation: usize,
 }
 
 /// Where RLBench's Panda stands: on the table, behind the workspace, facing +x.
@@ -111,6 +115,8 @@ impl World {
             },
             table,
             target: None,
+            pressed: Vec::new(),
+            variation: 0,
         }
     }
 
@@ -119,11 +125,14 @@ impl World {
         let pose = to_rapier(&spec.pose);
         let builder = match spec.role {
             ObjectRole::Graspable => RigidBodyBuilder::dynamic().pose(pose).ccd_enabled(true),
-            ObjectRole::Fixed | ObjectRole::Marker => RigidBodyBuilder::fixed().pose(pose),
+            ObjectRole::Fixed | ObjectRole::Marker | ObjectRole::Button => {
+                RigidBodyBuilder::fixed().pose(pose)
+            }
             ObjectRole::Sliding { .. } => RigidBodyBuilder::kinematic_position_based().pose(pose),
         };
         let body = self.physics.bodies.insert(builder);
-        let collider = (spec.role != ObjectRole::Marker).then(|| {
+        let collider = !matches!(spec.role, ObjectRole::Marker | ObjectRole::Button);
+        let collider = collider.then(|| {
             let c = match spec.shape {
                 ObjectShape::Cuboid { half } => {
                     ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
@@ -179,6 +188,7 @@ impl World {
         for _ in 0..SUBSTEPS {
             self.physics.step();
         }
+        self.log_presses();
         self.check_sane()
     }
 
@@ -195,6 +205,39 @@ impl World {
             }
         }
         Ok(())
+    }
+
+    /// Records buttons the tool centre presses (first press only).
+    fn log_presses(&mut self) {
+        let tcp = self.tcp().translation;
+        for (i, o) in self.objects.iter().enumerate() {
+            if o.spec.role != ObjectRole::Button || self.pressed.contains(&i) {
+                continue;
+            }
+            let ObjectShape::Cuboid { half } = o.spec.shape else {
+                continue;
+            };
+            let c = self.physics.bodies[o.body].translation();
+            let (dx, dy) = ((tcp.x - c.x as f64).abs(), (tcp.y - c.y as f64).abs());
+            let above_top = tcp.z - (c.z as f64 + half[2]);
+            if dx < half[0] && dy < half[1] && above_top < 0.01 && above_top > -half[2] - 0.01 {
+                self.pressed.push(i);
+            }
+        }
+    }
+
+    /// Opens sliding object `i` by `d` metres along its rail (clamped to its travel), e.g. to
+    /// start a task with an open drawer.
+    pub fn set_opening(&mut self, i: usize, d: f64) {
+        if let ObjectRole::Sliding { axis, travel, .. } = self.objects[i].spec.role {
+            let origin = self.objects[i].origin;
+            let p = Pose {
+                rotation: origin.rotation,
+                translation: origin.translation
+                    + nalgebra::Vector3::from(axis) * d.clamp(0.0, travel),
+            };
+            self.physics.bodies[self.objects[i].body].set_position(to_rapier(&p), true);
+        }
     }
 
     /// How far sliding object `i` is open, metres along its axis (0 for other objects).

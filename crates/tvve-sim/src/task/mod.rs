@@ -1,12 +1,16 @@
 //! Tasks: what to build, what counts as success, and how an expert solves it (RLBench's `Task`
 //! with its variations, instruction phrasings and waypoint-based demos).
 
+mod close_drawer;
 mod open_drawer;
 mod pick_and_lift;
+mod push_buttons;
 mod reach_target;
 
+pub use close_drawer::CloseDrawer;
 pub use open_drawer::OpenDrawer;
 pub use pick_and_lift::PickAndLift;
+pub use push_buttons::PushButtons;
 pub use reach_target::ReachTarget;
 
 use tvve_geom::{Pose, Quaternion, SeededRng};
@@ -43,6 +47,8 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
         Box::new(ReachTarget),
         Box::new(PickAndLift),
         Box::new(OpenDrawer),
+        Box::new(CloseDrawer),
+        Box::new(PushButtons),
     ]
 }
 

@@ -12,7 +12,7 @@ use crate::world::TABLE_TOP_Z;
 use crate::{SimError, World};
 
 /// Drawer names by variation.
-const DRAWERS: [&str; 3] = ["bottom", "middle", "top"];
+pub(super) const DRAWERS: [&str; 3] = ["bottom", "middle", "top"];
 /// Half sides of one drawer box (depth along x, width along y, height).
 const DRAWER_HALF: [f64; 3] = [0.12, 0.14, 0.025];
 /// Height of each drawer's centre above the table.
@@ -62,56 +62,7 @@ impl Task for OpenDrawer {
         variation: usize,
     ) -> Result<(), SimError> {
         check_variation(self, variation)?;
-        // The cabinet's front face is at `front`, facing the robot (-x); drawers open towards it.
-        let front = rng.uniform(0.34, 0.42);
-        let y = rng.uniform(-0.15, 0.15);
-        let wood = Material {
-            base: [0.55, 0.4, 0.3],
-            alt: [0.5, 0.36, 0.27],
-            texture: Texture::Stripes {
-                width: 0.03,
-                axis: 2,
-            },
-        };
-        let carcass_half = [DRAWER_HALF[0] + 0.01, DRAWER_HALF[1] + 0.02, 0.125];
-        world.add(ObjectSpec {
-            name: "cabinet".into(),
-            shape: ObjectShape::Cuboid { half: carcass_half },
-            material: wood.clone(),
-            // Set back so that the drawers' fronts stick out 1 cm: nothing overlaps when closed.
-            pose: pose(
-                [
-                    front + carcass_half[0] + 0.01,
-                    y,
-                    TABLE_TOP_Z + carcass_half[2],
-                ],
-                Quaternion::IDENTITY,
-            ),
-            role: ObjectRole::Fixed,
-        });
-        for (k, name) in DRAWERS.iter().enumerate() {
-            let index = world.add(ObjectSpec {
-                name: format!("drawer_{name}"),
-                shape: ObjectShape::Cuboid { half: DRAWER_HALF },
-                material: Material {
-                    base: [0.7, 0.55, 0.42],
-                    alt: [0.7, 0.55, 0.42],
-                    texture: Texture::Solid,
-                },
-                pose: pose(
-                    [front + DRAWER_HALF[0] - 0.01, y, TABLE_TOP_Z + DRAWER_Z[k]],
-                    Quaternion::IDENTITY,
-                ),
-                role: ObjectRole::Sliding {
-                    axis: [-1.0, 0.0, 0.0],
-                    travel: TRAVEL,
-                    handle: [-DRAWER_HALF[0] - 0.03, 0.0, 0.0],
-                },
-            });
-            if k == variation {
-                world.target = Some(index);
-            }
-        }
+        build_cabinet(world, rng, variation);
         Ok(())
     }
 
@@ -122,38 +73,99 @@ impl Task for OpenDrawer {
     }
 
     fn expert(&self, world: &World) -> Vec<ExpertAction> {
-        let Some(i) = world.target else {
-            return Vec::new();
-        };
-        let ObjectRole::Sliding { handle, .. } = world.objects[i].spec.role else {
-            return Vec::new();
-        };
-        let h = world.object_pose(i).transform_point(handle.into());
-        let points = [
-            [h.x - 0.1, h.y, h.z],
-            [h.x, h.y, h.z],
-            [h.x - 0.18, h.y, h.z],
-        ];
-        // Take the roll the arm can reach at all three points (the Panda's wrist limits make one
-        // of them unreachable near the top and bottom of the cabinet).
-        let reachable = |grip: Quaternion| {
-            let ik = IkOptions {
-                restarts: 16,
-                ..IkOptions::default()
-            };
-            points
-                .iter()
-                .all(|p| solve_ik(&world.kinematics, &pose(*p, grip), &HOME, &ik).is_ok())
-        };
-        let grip = [true, false]
-            .map(facing_cabinet)
-            .into_iter()
-            .find(|g| reachable(*g))
-            .unwrap_or(facing_cabinet(true));
-        vec![
-            action(points[0], grip, true, false),
-            action(points[1], grip, false, true),
-            action(points[2], grip, false, true),
-        ]
+        handle_slide(world, -0.18)
     }
+}
+
+/// The cabinet with its three drawers (closed); the drawer of `variation` becomes the world's
+/// target. Shared by `open_drawer` and `close_drawer`.
+pub(super) fn build_cabinet(world: &mut World, rng: &mut SeededRng, variation: usize) {
+    // The cabinet's front face is at `front`, facing the robot (-x); drawers open towards it.
+    let front = rng.uniform(0.34, 0.42);
+    let y = rng.uniform(-0.15, 0.15);
+    let wood = Material {
+        base: [0.55, 0.4, 0.3],
+        alt: [0.5, 0.36, 0.27],
+        texture: Texture::Stripes {
+            width: 0.03,
+            axis: 2,
+        },
+    };
+    let carcass_half = [DRAWER_HALF[0] + 0.01, DRAWER_HALF[1] + 0.02, 0.125];
+    world.add(ObjectSpec {
+        name: "cabinet".into(),
+        shape: ObjectShape::Cuboid { half: carcass_half },
+        material: wood.clone(),
+        // Set back so that the drawers' fronts stick out 1 cm: nothing overlaps when closed.
+        pose: pose(
+            [
+                front + carcass_half[0] + 0.01,
+                y,
+                TABLE_TOP_Z + carcass_half[2],
+            ],
+            Quaternion::IDENTITY,
+        ),
+        role: ObjectRole::Fixed,
+    });
+    for (k, name) in DRAWERS.iter().enumerate() {
+        let index = world.add(ObjectSpec {
+            name: format!("drawer_{name}"),
+            shape: ObjectShape::Cuboid { half: DRAWER_HALF },
+            material: Material {
+                base: [0.7, 0.55, 0.42],
+                alt: [0.7, 0.55, 0.42],
+                texture: Texture::Solid,
+            },
+            pose: pose(
+                [front + DRAWER_HALF[0] - 0.01, y, TABLE_TOP_Z + DRAWER_Z[k]],
+                Quaternion::IDENTITY,
+            ),
+            role: ObjectRole::Sliding {
+                axis: [-1.0, 0.0, 0.0],
+                travel: TRAVEL,
+                handle: [-DRAWER_HALF[0] - 0.03, 0.0, 0.0],
+            },
+        });
+        if k == variation {
+            world.target = Some(index);
+        }
+    }
+}
+
+/// The expert's grasp-and-slide: pre-grasp in front of the handle, grasp it, then move the tool
+/// by `pull` metres along x (negative opens, positive closes).
+pub(super) fn handle_slide(world: &World, pull: f64) -> Vec<ExpertAction> {
+    let Some(i) = world.target else {
+        return Vec::new();
+    };
+    let ObjectRole::Sliding { handle, .. } = world.objects[i].spec.role else {
+        return Vec::new();
+    };
+    let h = world.object_pose(i).transform_point(handle.into());
+    let points = [
+        [h.x - 0.1, h.y, h.z],
+        [h.x, h.y, h.z],
+        [h.x + pull, h.y, h.z],
+    ];
+    // Take the roll the arm can reach at all three points (the Panda's wrist limits make one
+    // of them unreachable near the top and bottom of the cabinet).
+    let reachable = |grip: Quaternion| {
+        let ik = IkOptions {
+            restarts: 16,
+            ..IkOptions::default()
+        };
+        points
+            .iter()
+            .all(|p| solve_ik(&world.kinematics, &pose(*p, grip), &HOME, &ik).is_ok())
+    };
+    let grip = [true, false]
+        .map(facing_cabinet)
+        .into_iter()
+        .find(|g| reachable(*g))
+        .unwrap_or(facing_cabinet(true));
+    vec![
+        action(points[0], grip, true, false),
+        action(points[1], grip, false, true),
+        action(points[2], grip, false, true),
+    ]
 }
