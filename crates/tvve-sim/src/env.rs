@@ -293,6 +293,9 @@ impl Env {
                 (ObjectRole::Sliding { handle, .. }, _) => {
                     (pose.transform_point(handle.into()), HANDLE_HALF)
                 }
+                (ObjectRole::Revolute { grip, .. }, _) => {
+                    (pose.transform_point(grip.into()), HANDLE_HALF)
+                }
                 (ObjectRole::Graspable, ObjectShape::Cuboid { half }) => {
                     (pose.translation, half[0].min(half[1]))
                 }

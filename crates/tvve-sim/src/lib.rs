@@ -22,6 +22,7 @@ mod planner;
 pub mod raster;
 pub mod robot;
 mod scene_draw;
+mod seeds;
 pub mod task;
 mod world;
 
@@ -33,4 +34,5 @@ pub use error::{InvalidAction, SimError};
 pub use object::{ObjectRole, ObjectShape, ObjectSpec};
 pub use perturb::{DISTRACTOR_AREA, Perturbation, SceneLook};
 pub use planner::{in_collision, plan_motion};
+pub use seeds::{EVAL_SEED_BASE, eval_seed, is_training_seed};
 pub use world::{TABLE_TOP_Z, World, WorldObject};

@@ -128,7 +128,9 @@ impl World {
             ObjectRole::Fixed | ObjectRole::Marker | ObjectRole::Button => {
                 RigidBodyBuilder::fixed().pose(pose)
             }
-            ObjectRole::Sliding { .. } => RigidBodyBuilder::kinematic_position_based().pose(pose),
+            ObjectRole::Sliding { .. } | ObjectRole::Revolute { .. } => {
+                RigidBodyBuilder::kinematic_position_based().pose(pose)
+            }
         };
         let body = self.physics.bodies.insert(builder);
         let collider = !matches!(spec.role, ObjectRole::Marker | ObjectRole::Button);
@@ -181,6 +183,13 @@ impl World {
                 ObjectRole::Sliding { axis, travel, .. } => {
                     self.slide_to(i, axis, travel, &carried)
                 }
+                // A tap handle only follows it around its axis.
+                ObjectRole::Revolute {
+                    axis,
+                    pivot,
+                    travel,
+                    ..
+                } => self.turn_to(i, axis, pivot, travel, &carried),
                 _ => carried,
             };
             self.physics.bodies[self.objects[i].body].set_next_kinematic_position(to_rapier(&pose));
@@ -264,6 +273,44 @@ impl World {
         }
     }
 
+    /// How far revolute object `i` has turned, radians about its axis (0 for other objects).
+    pub fn angle(&self, i: usize) -> f64 {
+        match self.objects[i].spec.role {
+            ObjectRole::Revolute { axis, pivot, .. } => signed_angle(
+                axis,
+                pivot,
+                &self.objects[i].origin.translation,
+                &self.object_pose(i).translation,
+            ),
+            _ => 0.0,
+        }
+    }
+
+    /// The pose of a revolute object whose carried pose is `carried`: its origin turned about the
+    /// axis by the angle the carried grasp point swept, clamped to `[0, travel]`.
+    fn turn_to(
+        &self,
+        i: usize,
+        axis: [f64; 3],
+        pivot: [f64; 3],
+        travel: f64,
+        carried: &Pose,
+    ) -> Pose {
+        let ObjectRole::Revolute { grip, .. } = self.objects[i].spec.role else {
+            return *carried;
+        };
+        let origin = self.objects[i].origin;
+        let grip_origin = origin.transform_point(grip.into());
+        let grip_now = carried.transform_point(grip.into());
+        let a = signed_angle(axis, pivot, &grip_origin, &grip_now).clamp(0.0, travel);
+        let turn = tvve_geom::Quaternion::from_axis_angle(axis.into(), a);
+        let p = nalgebra::Vector3::from(pivot);
+        Pose {
+            rotation: turn * origin.rotation,
+            translation: p + turn.rotate(origin.translation - p),
+        }
+    }
+
     /// Attaches object `i` to the tool at its current relative pose.
     pub fn attach(&mut self, i: usize) {
         let rel = self.tcp().inverse().compose(&self.object_pose(i));
@@ -307,4 +354,24 @@ impl Default for World {
     fn default() -> Self {
         World::new()
     }
+}
+
+/// The angle (radians, counter-clockwise about `axis`) from `from` to `to` around the axis
+/// through `pivot`, in (-pi, pi].
+fn signed_angle(
+    axis: [f64; 3],
+    pivot: [f64; 3],
+    from: &nalgebra::Vector3<f64>,
+    to: &nalgebra::Vector3<f64>,
+) -> f64 {
+    let (n, p) = (
+        nalgebra::Vector3::from(axis),
+        nalgebra::Vector3::from(pivot),
+    );
+    let flat = |v: &nalgebra::Vector3<f64>| {
+        let d = v - p;
+        d - n * n.dot(&d)
+    };
+    let (a, b) = (flat(from), flat(to));
+    n.dot(&a.cross(&b)).atan2(a.dot(&b))
 }

@@ -5,13 +5,19 @@ mod close_drawer;
 mod open_drawer;
 mod pick_and_lift;
 mod push_buttons;
+mod put_block_in_bin;
 mod reach_target;
+mod stack_blocks;
+mod turn_tap;
 
 pub use close_drawer::CloseDrawer;
 pub use open_drawer::OpenDrawer;
 pub use pick_and_lift::PickAndLift;
 pub use push_buttons::PushButtons;
+pub use put_block_in_bin::PutBlockInBin;
 pub use reach_target::ReachTarget;
+pub use stack_blocks::StackBlocks;
+pub use turn_tap::TurnTap;
 
 use tvve_geom::{Pose, Quaternion, SeededRng};
 
@@ -49,6 +55,9 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
         Box::new(OpenDrawer),
         Box::new(CloseDrawer),
         Box::new(PushButtons),
+        Box::new(StackBlocks),
+        Box::new(PutBlockInBin),
+        Box::new(TurnTap),
     ]
 }
 

@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use tvve_data::{RgbImage, write_episode, write_rgb_png};
 use tvve_sim::task::{Task, all_tasks, task_by_name};
-use tvve_sim::{Env, EnvOptions, Perturbation, record_expert};
+use tvve_sim::{EVAL_SEED_BASE, Env, EnvOptions, Perturbation, is_training_seed, record_expert};
 
 use crate::cli::{BenchSimArgs, SimGenArgs, SimShowArgs, SimTasksArgs};
 
@@ -69,6 +69,12 @@ pub fn gen_demos(args: &SimGenArgs) -> Result<()> {
             "--variation {v}: {} has variations 0..{}",
             args.task,
             t.variations()
+        );
+    }
+    if !is_training_seed(args.seed.saturating_add(20 * args.episodes as u64)) {
+        bail!(
+            "--seed {}: training demos use seeds below {EVAL_SEED_BASE} (evaluation seeds start there)",
+            args.seed
         );
     }
     let bar = ProgressBar::new(args.episodes as u64).with_style(

@@ -1,0 +1,146 @@
+//! `stack_blocks` and `put_block_in_bin`: the experts succeed, doing nothing fails, a demo has a
+//! plausible number of keyframes, and a seed fixes the initial scene.
+
+use tvve_data::{KeyframeInput, discover_keyframes};
+use tvve_sim::task::{COLOURS, PutBlockInBin, StackBlocks, Task};
+use tvve_sim::{Env, EnvOptions, record_expert};
+
+const SEEDS: u64 = 50;
+const MIN_SUCCESSES: usize = 47;
+
+fn blind() -> EnvOptions {
+    EnvOptions {
+        render: false,
+        ..EnvOptions::default()
+    }
+}
+
+/// The expert's successes over [`SEEDS`] seeds (variation = seed % variations), printed.
+fn expert_successes(make: fn() -> Box<dyn Task>) -> usize {
+    let name = make().name();
+    let mut ok = 0;
+    for seed in 0..SEEDS {
+        let task = make();
+        let variation = seed as usize % task.variations();
+        match record_expert(task, seed, variation, blind()) {
+            Ok(run) if run.success => ok += 1,
+            Ok(_) => eprintln!("{name} seed {seed}: expert failed"),
+            Err(e) => eprintln!("{name} seed {seed}: {e}"),
+        }
+    }
+    eprintln!("{name}: expert solved {ok}/{SEEDS}");
+    ok
+}
+
+/// A do-nothing policy never solves the task.
+fn assert_idle_fails(make: fn() -> Box<dyn Task>) {
+    for seed in 0..SEEDS {
+        let task = make();
+        let variation = seed as usize % task.variations();
+        let env = Env::new(task, seed, variation, blind()).unwrap();
+        assert!(!env.success(), "seed {seed}: solved without acting");
+    }
+}
+
+/// The keyframes `tvve-data` discovers in a recorded demo.
+fn demo_keyframes(make: fn() -> Box<dyn Task>, seed: u64) -> Vec<usize> {
+    let task = make();
+    let variation = seed as usize % task.variations();
+    let run = record_expert(task, seed, variation, blind()).unwrap();
+    assert!(run.success, "seed {seed}: expert failed");
+    let frames: Vec<KeyframeInput<'_>> = run
+        .record
+        .demo
+        .observations
+        .iter()
+        .map(|o| KeyframeInput {
+            gripper_open: o.gripper_open,
+            joint_velocities: &o.joint_velocities,
+        })
+        .collect();
+    discover_keyframes(&frames)
+}
+
+/// The poses of every object right after init.
+fn initial_poses(make: fn() -> Box<dyn Task>, seed: u64) -> Vec<([f64; 3], [f64; 4])> {
+    let env = Env::new(make(), seed, 1, blind()).unwrap();
+    (0..env.world.objects.len())
+        .map(|i| {
+            let p = env.world.object_pose(i);
+            (p.translation.into(), p.rotation.to_xyzw())
+        })
+        .collect()
+}
+
+fn stack() -> Box<dyn Task> {
+    Box::new(StackBlocks)
+}
+
+fn bin() -> Box<dyn Task> {
+    Box::new(PutBlockInBin)
+}
+
+#[test]
+fn stack_blocks_expert_succeeds() {
+    let ok = expert_successes(stack);
+    assert!(ok >= MIN_SUCCESSES, "stack_blocks: {ok}/{SEEDS}");
+}
+
+#[test]
+fn put_block_in_bin_expert_succeeds() {
+    let ok = expert_successes(bin);
+    assert!(ok >= MIN_SUCCESSES, "put_block_in_bin: {ok}/{SEEDS}");
+}
+
+#[test]
+fn stack_blocks_doing_nothing_fails() {
+    assert_idle_fails(stack);
+}
+
+#[test]
+fn put_block_in_bin_doing_nothing_fails() {
+    assert_idle_fails(bin);
+}
+
+#[test]
+fn demos_have_a_plausible_number_of_keyframes() {
+    for (make, name) in [
+        (stack as fn() -> Box<dyn Task>, "stack_blocks"),
+        (bin, "put_block_in_bin"),
+    ] {
+        let keyframes = demo_keyframes(make, 3);
+        eprintln!("{name}: {} keyframes {keyframes:?}", keyframes.len());
+        assert!(
+            (2..=15).contains(&keyframes.len()),
+            "{name}: {} keyframes",
+            keyframes.len()
+        );
+    }
+}
+
+#[test]
+fn same_seed_same_initial_poses() {
+    for make in [stack as fn() -> Box<dyn Task>, bin] {
+        let name = make().name();
+        assert_eq!(initial_poses(make, 11), initial_poses(make, 11), "{name}");
+        assert_ne!(initial_poses(make, 11), initial_poses(make, 12), "{name}");
+    }
+}
+
+/// Every variation's phrasings (at least three) name its colour; an unknown variation is an error.
+#[test]
+fn instructions_name_the_colour_and_unknown_variations_fail() {
+    for make in [stack as fn() -> Box<dyn Task>, bin] {
+        let task = make();
+        assert_eq!(task.variations(), COLOURS.len());
+        for (v, (colour, _)) in COLOURS.iter().enumerate() {
+            let phrasings = task.instructions(v);
+            assert!(phrasings.len() >= 3, "{}: {phrasings:?}", task.name());
+            assert!(
+                phrasings.iter().all(|p| p.contains(colour)),
+                "{phrasings:?}"
+            );
+        }
+        assert!(Env::new(make(), 0, COLOURS.len(), blind()).is_err());
+    }
+}
