@@ -26,17 +26,22 @@ pub enum Perturbation {
     Distractor,
     /// Front and shoulder cameras moved by U(+-0.1 m) and rotated by U(+-0.05 rad) per axis.
     CameraPose,
+    /// A door-like board standing on the table between the front camera and the task's key
+    /// object, hiding it from that camera (RLBench-OG's occlusion suite); other cameras still
+    /// see it.
+    Occlusion,
 }
 
 impl Perturbation {
     /// Every factor, in a fixed order.
-    pub const ALL: [Perturbation; 6] = [
+    pub const ALL: [Perturbation; 7] = [
         Perturbation::LightColor,
         Perturbation::TableColor,
         Perturbation::TableTexture,
         Perturbation::BackgroundTexture,
         Perturbation::Distractor,
         Perturbation::CameraPose,
+        Perturbation::Occlusion,
     ];
 
     /// The CLI name (Colosseum's, with `distractor` for `distractor_object`).
@@ -48,6 +53,7 @@ impl Perturbation {
             Perturbation::BackgroundTexture => "background_texture",
             Perturbation::Distractor => "distractor",
             Perturbation::CameraPose => "camera_pose",
+            Perturbation::Occlusion => "occlusion",
         }
     }
 
@@ -138,6 +144,7 @@ pub fn apply(factors: &[Perturbation], seed: u64, world: &mut World) -> SceneLoo
             Perturbation::TableTexture => look.table = random_texture(&mut rng),
             Perturbation::BackgroundTexture => look.wall = random_texture(&mut rng),
             Perturbation::Distractor => add_distractors(world, &mut rng, 2),
+            Perturbation::Occlusion => add_occluder(world, &mut rng),
             Perturbation::CameraPose => {
                 look.camera_offsets = ["front", "left_shoulder", "right_shoulder"]
                     .into_iter()
@@ -199,6 +206,56 @@ fn add_distractors(world: &mut World, rng: &mut SeededRng, n: usize) {
         });
         placed += 1;
     }
+}
+
+/// The object a task is about: its target, else its block, target marker or first graspable.
+pub fn key_object(world: &World) -> Option<usize> {
+    world
+        .target
+        .or_else(|| world.find("block"))
+        .or_else(|| world.find("target"))
+        .or_else(|| {
+            world
+                .objects
+                .iter()
+                .position(|o| o.spec.role == ObjectRole::Graspable)
+        })
+}
+
+/// How far towards the front camera the occluder stands, from the key object (metres in x).
+pub const OCCLUDER_OFFSET: f64 = 0.15;
+
+/// A board between the front camera and the key object, tall enough to cut the camera's ray to
+/// the object's top, standing on the table so the arm's approach from above and behind is free.
+fn add_occluder(world: &mut World, rng: &mut SeededRng) {
+    let Some(key) = key_object(world) else { return };
+    let o = world.object_pose(key).translation;
+    let front = tvve_geom::rlbench_camera_rig(1)
+        .ok()
+        .and_then(|rig| rig.into_iter().find(|(n, _)| *n == "front"))
+        .map(|(_, c)| {
+            Vector3::new(
+                c.extrinsics[(0, 3)],
+                c.extrinsics[(1, 3)],
+                c.extrinsics[(2, 3)],
+            )
+        });
+    let Some(cam) = front else { return };
+    // Where the camera's ray to a point 5 cm above the object's centre crosses the board.
+    let t = OCCLUDER_OFFSET / (cam.x - o.x).max(0.2);
+    let top = o.z + 0.05;
+    let height = (top + t * (cam.z - top) - TABLE_TOP_Z + 0.03).clamp(0.08, 0.4);
+    let y = o.y + t * (cam.y - o.y) + rng.uniform(-0.01, 0.01);
+    let x = o.x + OCCLUDER_OFFSET;
+    world.add(ObjectSpec {
+        name: "occluder".into(),
+        shape: ObjectShape::Cuboid {
+            half: [0.01, 0.09, height / 2.0],
+        },
+        material: Material::solid([0.45, 0.3, 0.2]),
+        pose: pose([x, y, TABLE_TOP_Z + height / 2.0], Quaternion::IDENTITY),
+        role: ObjectRole::Fixed,
+    });
 }
 
 /// A camera's calibration moved by the look's offsets for it (if any).

@@ -163,3 +163,38 @@ fn factors_are_seeded_independently_and_experts_still_succeed() {
     }
     assert!(ok >= 57, "experts under every perturbation: {ok}/60");
 }
+
+#[test]
+fn occlusion_hides_the_key_object_from_the_front_camera_only() {
+    let key_pixels = |f: &SimFrame, cam: usize, id: u32| {
+        f.images[cam].1.mask.iter().filter(|&&m| m == id).count()
+    };
+    for seed in 0..5 {
+        let (env, plain) = frame(vec![], seed);
+        let (_, hidden) = frame(vec![Perturbation::Occlusion], seed);
+        let block = env.world.find("block").unwrap();
+        let id = env.world.objects[block].mask_id;
+        let names: Vec<&str> = plain.images.iter().map(|(n, _)| *n).collect();
+        let (front, overhead) = (
+            names.iter().position(|n| *n == "front").unwrap(),
+            names.iter().position(|n| *n == "overhead").unwrap(),
+        );
+        let (before, after) = (
+            key_pixels(&plain, front, id),
+            key_pixels(&hidden, front, id),
+        );
+        assert!(
+            before > 10,
+            "seed {seed}: the block is visible from the front ({before} px)"
+        );
+        assert!(
+            after * 4 <= before,
+            "seed {seed}: the front camera still sees {after} of {before} px"
+        );
+        assert_eq!(
+            key_pixels(&plain, overhead, id),
+            key_pixels(&hidden, overhead, id),
+            "seed {seed}: the overhead view is untouched"
+        );
+    }
+}
