@@ -2,21 +2,31 @@
 //! with its variations, instruction phrasings and waypoint-based demos).
 
 mod close_drawer;
+mod meat_off_grill;
 mod open_drawer;
 mod pick_and_lift;
+mod place_block_aligned;
+mod place_wine_at_rack_location;
 mod push_buttons;
 mod put_block_in_bin;
 mod reach_target;
+mod slide_block_to_color_target;
 mod stack_blocks;
+mod take_plug_out;
 mod turn_tap;
 
 pub use close_drawer::CloseDrawer;
+pub use meat_off_grill::MeatOffGrill;
 pub use open_drawer::OpenDrawer;
 pub use pick_and_lift::PickAndLift;
+pub use place_block_aligned::PlaceBlockAligned;
+pub use place_wine_at_rack_location::PlaceWineAtRackLocation;
 pub use push_buttons::PushButtons;
 pub use put_block_in_bin::PutBlockInBin;
 pub use reach_target::ReachTarget;
+pub use slide_block_to_color_target::SlideBlockToColorTarget;
 pub use stack_blocks::StackBlocks;
+pub use take_plug_out::TakePlugOut;
 pub use turn_tap::TurnTap;
 
 use tvve_geom::{Pose, Quaternion, SeededRng};
@@ -58,6 +68,11 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
         Box::new(StackBlocks),
         Box::new(PutBlockInBin),
         Box::new(TurnTap),
+        Box::new(SlideBlockToColorTarget),
+        Box::new(PlaceBlockAligned),
+        Box::new(MeatOffGrill),
+        Box::new(PlaceWineAtRackLocation),
+        Box::new(TakePlugOut),
     ]
 }
 

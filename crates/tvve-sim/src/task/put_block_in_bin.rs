@@ -51,7 +51,7 @@ fn block_spots(rng: &mut SeededRng, bin: [f64; 2], n: usize) -> Vec<[f64; 2]> {
 }
 
 /// The yaw of the block's faces about world z, folded into (-45, 45] degrees.
-fn face_yaw(rotation: &Quaternion) -> f64 {
+pub(super) fn face_yaw(rotation: &Quaternion) -> f64 {
     let r = rotation.to_matrix();
     let yaw = r[(1, 0)].atan2(r[(0, 0)]);
     let quarter = std::f64::consts::FRAC_PI_2;
