@@ -4,6 +4,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
 use serde_json::json;
 use tvve_data::{RgbImage, write_episode, write_rgb_png};
 use tvve_sim::task::{Task, all_tasks, task_by_name};
@@ -88,26 +89,54 @@ pub fn gen_demos(args: &SimGenArgs) -> Result<()> {
         perturbations: perturbations(&args.perturb)?,
         ..EnvOptions::default()
     };
-    let (mut written, mut seed, mut skipped) = (0, args.seed, 0);
+    // Seeds run in parallel batches; successes are accepted in seed order, so the dataset is
+    // the same whatever the thread count. Each run writes into a scratch folder that is renamed
+    // to its episode number once accepted (PNG encoding, the slow part, runs in parallel too).
+    let episodes_dir = args.out.join(&args.task).join("all_variations/episodes");
+    std::fs::create_dir_all(&episodes_dir)
+        .with_context(|| format!("creating {}", episodes_dir.display()))?;
+    let batch = rayon::current_num_threads().max(1) as u64;
+    let (mut written, mut seed, mut skipped) = (0usize, args.seed, 0usize);
     while written < args.episodes {
-        let variation = args.variation.unwrap_or(written % t.variations());
-        let run = record_expert(task(&args.task)?, seed, variation, options.clone());
-        seed += 1;
-        match run {
-            Ok(run) if run.success => {
-                let dir = args
-                    .out
-                    .join(&args.task)
-                    .join("all_variations/episodes")
-                    .join(format!("episode{written}"));
-                write_episode(&dir, &run.record)
-                    .with_context(|| format!("writing {}", dir.display()))?;
+        let seeds: Vec<u64> = (seed..seed + batch).collect();
+        seed += batch;
+        let results: Vec<(u64, Result<bool>)> = seeds
+            .par_iter()
+            .map(|&s| {
+                let variation = args
+                    .variation
+                    .unwrap_or(((s - args.seed) % t.variations() as u64) as usize);
+                let run = task(&args.task)
+                    .and_then(|t| Ok(record_expert(t, s, variation, options.clone())?));
+                let ok = match run {
+                    Ok(run) if run.success => {
+                        let dir = episodes_dir.join(format!(".seed{s}"));
+                        write_episode(&dir, &run.record)
+                            .with_context(|| format!("writing {}", dir.display()))
+                            .map(|()| true)
+                    }
+                    _ => Ok(false),
+                };
+                (s, ok)
+            })
+            .collect();
+        for (s, ok) in results {
+            let scratch = episodes_dir.join(format!(".seed{s}"));
+            if ok? && written < args.episodes {
+                let dir = episodes_dir.join(format!("episode{written}"));
+                let _ = std::fs::remove_dir_all(&dir);
+                std::fs::rename(&scratch, &dir).with_context(|| {
+                    format!("renaming {} to {}", scratch.display(), dir.display())
+                })?;
                 written += 1;
                 bar.inc(1);
+            } else {
+                let _ = std::fs::remove_dir_all(&scratch);
+                skipped += usize::from(written < args.episodes);
             }
-            Ok(_) | Err(_) if skipped < 10 * args.episodes.max(1) => skipped += 1,
-            Ok(_) => bail!("the expert failed on {skipped} seeds in a row"),
-            Err(e) => return Err(e).context("the expert run failed on too many seeds"),
+        }
+        if skipped > 10 * args.episodes.max(1) {
+            bail!("the expert failed on {skipped} seeds");
         }
     }
     bar.finish_and_clear();
