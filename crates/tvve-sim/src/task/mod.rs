@@ -9,10 +9,12 @@ mod place_block_aligned;
 mod place_wine_at_rack_location;
 mod push_buttons;
 mod put_block_in_bin;
+mod put_groceries_in_cupboard;
 mod reach_target;
 mod slide_block_to_color_target;
 mod stack_blocks;
 mod take_plug_out;
+mod toilet_seat_down;
 mod turn_tap;
 
 pub use close_drawer::CloseDrawer;
@@ -23,10 +25,12 @@ pub use place_block_aligned::PlaceBlockAligned;
 pub use place_wine_at_rack_location::PlaceWineAtRackLocation;
 pub use push_buttons::PushButtons;
 pub use put_block_in_bin::PutBlockInBin;
+pub use put_groceries_in_cupboard::PutGroceriesInCupboard;
 pub use reach_target::ReachTarget;
 pub use slide_block_to_color_target::SlideBlockToColorTarget;
 pub use stack_blocks::StackBlocks;
 pub use take_plug_out::TakePlugOut;
+pub use toilet_seat_down::ToiletSeatDown;
 pub use turn_tap::TurnTap;
 
 use tvve_geom::{Pose, Quaternion, SeededRng};
@@ -68,6 +72,8 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
         Box::new(StackBlocks),
         Box::new(PutBlockInBin),
         Box::new(TurnTap),
+        Box::new(ToiletSeatDown),
+        Box::new(PutGroceriesInCupboard),
         Box::new(SlideBlockToColorTarget),
         Box::new(PlaceBlockAligned),
         Box::new(MeatOffGrill),

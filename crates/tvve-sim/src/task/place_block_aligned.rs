@@ -7,7 +7,7 @@
 //! down and grasp (fingers on its faces), lift, over the pad turned to the pad's yaw (the smallest
 //! wrist turn that does it), down and release, then a retreat up.
 
-use tvve_geom::{Quaternion, SeededRng};
+use tvve_geom::{Pose, Quaternion, SeededRng};
 
 use super::{ExpertAction, Task, action, check_variation, pose, spawn_positions, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
@@ -28,9 +28,9 @@ pub const PAD_COLOURS: [(&str, [f32; 3]); 3] = [
 /// How far (xy, metres) the block's centre may lie from the pad's centre.
 pub const XY_TOLERANCE: f64 = 0.01;
 /// How far (radians, modulo a quarter turn) the block's yaw may differ from the pad's: 5 degrees.
-pub const YAW_TOLERANCE: f64 = 5.0 * std::f64::consts::PI / 180.0;
+pub const YAW_TOLERANCE: f64 = 5f64.to_radians();
 /// Least yaw difference (modulo a quarter turn) between block and pad at spawn: 15 degrees.
-const MIN_YAW_GAP: f64 = 15.0 * std::f64::consts::PI / 180.0;
+const MIN_YAW_GAP: f64 = 15f64.to_radians();
 /// Colour of the block (blue).
 const BLOCK_COLOUR: [f32; 3] = [0.1, 0.2, 0.9];
 /// Height above the resting height at which the expert releases the block.
@@ -57,16 +57,19 @@ fn face_yaw(rotation: &Quaternion) -> Option<f64> {
         .then(|| fold_towards(r[(1, side)].atan2(r[(0, side)]), 0.0))
 }
 
+/// The block's and the pad's poses and face yaws (the block must lie on a face).
+fn block_and_pad(world: &World) -> Option<(Pose, f64, Pose, f64)> {
+    let block = world.object_pose(world.find("block")?);
+    let pad = world.object_pose(world.find("pad")?);
+    let yaws = (face_yaw(&block.rotation)?, face_yaw(&pad.rotation)?);
+    Some((block, yaws.0, pad, yaws.1))
+}
+
 impl PlaceBlockAligned {
     /// The expert's actions, with the block's final yaw offset by `yaw_offset` radians from the
     /// pad's (0 for the expert).
     fn actions(&self, world: &World, yaw_offset: f64) -> Vec<ExpertAction> {
-        let (Some(b), Some(t)) = (world.find("block"), world.find("pad")) else {
-            return Vec::new();
-        };
-        let (block, pad) = (world.object_pose(b), world.object_pose(t));
-        let (Some(block_yaw), Some(pad_yaw)) = (face_yaw(&block.rotation), face_yaw(&pad.rotation))
-        else {
+        let Some((block, block_yaw, pad, pad_yaw)) = block_and_pad(world) else {
             return Vec::new();
         };
         let (p, c) = (block.translation, pad.translation);
@@ -149,17 +152,13 @@ impl Task for PlaceBlockAligned {
     }
 
     fn success(&self, world: &World) -> bool {
-        let (Some(b), Some(t)) = (world.find("block"), world.find("pad")) else {
+        let Some((block, block_yaw, pad, pad_yaw)) = block_and_pad(world) else {
             return false;
         };
-        if world.arm.held.is_some_and(|(i, _)| i == b) {
+        // The block is the only graspable object.
+        if world.arm.held.is_some() {
             return false;
         }
-        let (block, pad) = (world.object_pose(b), world.object_pose(t));
-        let (Some(block_yaw), Some(pad_yaw)) = (face_yaw(&block.rotation), face_yaw(&pad.rotation))
-        else {
-            return false;
-        };
         let (p, c) = (block.translation, pad.translation);
         (p.xy() - c.xy()).norm() < XY_TOLERANCE
             && (p.z - (TABLE_TOP_Z + BLOCK_HALF)).abs() < 0.01
