@@ -58,3 +58,24 @@ fn same_seed_same_frames() {
     .unwrap();
     assert_ne!(a.record.demo, c.record.demo);
 }
+
+/// Every task has at least two variations and three distinct phrasings per variation.
+#[test]
+fn tasks_have_variations_and_phrasings() {
+    let tasks = all_tasks();
+    assert!(tasks.len() >= 15, "{} tasks", tasks.len());
+    for t in tasks {
+        assert!(
+            t.variations() >= 2,
+            "{}: {} variations",
+            t.name(),
+            t.variations()
+        );
+        for v in 0..t.variations() {
+            let mut p = t.instructions(v);
+            p.sort();
+            p.dedup();
+            assert!(p.len() >= 3, "{} variation {v}: {p:?}", t.name());
+        }
+    }
+}
