@@ -1,44 +1,15 @@
-//! `stack_blocks` and `put_block_in_bin`: the experts succeed, doing nothing fails, a demo has a
-//! plausible number of keyframes, and a seed fixes the initial scene.
+//! `stack_blocks` and `put_block_in_bin`: a demo has a plausible number of keyframes, a seed fixes
+//! the initial scene, and the instructions name the colour (expert success over 50 seeds is in
+//! `experts.rs`, for every task).
 
 use tvve_data::{KeyframeInput, discover_keyframes};
 use tvve_sim::task::{COLOURS, PutBlockInBin, StackBlocks, Task};
 use tvve_sim::{Env, EnvOptions, record_expert};
 
-const SEEDS: u64 = 50;
-const MIN_SUCCESSES: usize = 47;
-
 fn blind() -> EnvOptions {
     EnvOptions {
         render: false,
         ..EnvOptions::default()
-    }
-}
-
-/// The expert's successes over [`SEEDS`] seeds (variation = seed % variations), printed.
-fn expert_successes(make: fn() -> Box<dyn Task>) -> usize {
-    let name = make().name();
-    let mut ok = 0;
-    for seed in 0..SEEDS {
-        let task = make();
-        let variation = seed as usize % task.variations();
-        match record_expert(task, seed, variation, blind()) {
-            Ok(run) if run.success => ok += 1,
-            Ok(_) => eprintln!("{name} seed {seed}: expert failed"),
-            Err(e) => eprintln!("{name} seed {seed}: {e}"),
-        }
-    }
-    eprintln!("{name}: expert solved {ok}/{SEEDS}");
-    ok
-}
-
-/// A do-nothing policy never solves the task.
-fn assert_idle_fails(make: fn() -> Box<dyn Task>) {
-    for seed in 0..SEEDS {
-        let task = make();
-        let variation = seed as usize % task.variations();
-        let env = Env::new(task, seed, variation, blind()).unwrap();
-        assert!(!env.success(), "seed {seed}: solved without acting");
     }
 }
 
@@ -78,28 +49,6 @@ fn stack() -> Box<dyn Task> {
 
 fn bin() -> Box<dyn Task> {
     Box::new(PutBlockInBin)
-}
-
-#[test]
-fn stack_blocks_expert_succeeds() {
-    let ok = expert_successes(stack);
-    assert!(ok >= MIN_SUCCESSES, "stack_blocks: {ok}/{SEEDS}");
-}
-
-#[test]
-fn put_block_in_bin_expert_succeeds() {
-    let ok = expert_successes(bin);
-    assert!(ok >= MIN_SUCCESSES, "put_block_in_bin: {ok}/{SEEDS}");
-}
-
-#[test]
-fn stack_blocks_doing_nothing_fails() {
-    assert_idle_fails(stack);
-}
-
-#[test]
-fn put_block_in_bin_doing_nothing_fails() {
-    assert_idle_fails(bin);
 }
 
 #[test]

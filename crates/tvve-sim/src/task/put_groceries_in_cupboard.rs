@@ -210,39 +210,12 @@ impl Task for PutGroceriesInCupboard {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Env, EnvOptions, record_expert};
+    use crate::{Env, EnvOptions};
 
     fn blind() -> EnvOptions {
         EnvOptions {
             render: false,
             ..EnvOptions::default()
-        }
-    }
-
-    #[test]
-    fn expert_puts_the_item_in_the_cupboard() {
-        let n = 50;
-        let mut ok = 0;
-        for seed in 0..n {
-            let variation = seed as usize % ITEMS.len();
-            match record_expert(Box::new(PutGroceriesInCupboard), seed, variation, blind()) {
-                Ok(run) if run.success => ok += 1,
-                Ok(_) => eprintln!("put_groceries_in_cupboard seed {seed}: expert failed"),
-                Err(e) => eprintln!("put_groceries_in_cupboard seed {seed}: {e}"),
-            }
-        }
-        eprintln!("put_groceries_in_cupboard: expert solved {ok}/{n}");
-        assert!(ok as f64 >= 0.95 * n as f64, "expert solved {ok} of {n}");
-    }
-
-    #[test]
-    fn doing_nothing_fails() {
-        for seed in 0..30 {
-            let variation = seed as usize % ITEMS.len();
-            let env = Env::new(Box::new(PutGroceriesInCupboard), seed, variation, blind()).unwrap();
-            assert!(!env.success(), "seed {seed}: solved without acting");
-            let named = &env.world.objects[env.world.target.unwrap()].spec.name;
-            assert_eq!(*named, ITEMS[variation].0.replace(' ', "_"));
         }
     }
 

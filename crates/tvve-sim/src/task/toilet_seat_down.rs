@@ -181,41 +181,12 @@ impl Task for ToiletSeatDown {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Env, EnvOptions, record_expert};
+    use crate::{Env, EnvOptions};
 
     fn blind() -> EnvOptions {
         EnvOptions {
             render: false,
             ..EnvOptions::default()
-        }
-    }
-
-    #[test]
-    fn expert_puts_the_seat_down() {
-        let n = 50;
-        let mut ok = 0;
-        for seed in 0..n {
-            let variation = seed as usize % ToiletSeatDown.variations();
-            match record_expert(Box::new(ToiletSeatDown), seed, variation, blind()) {
-                Ok(run) if run.success => ok += 1,
-                Ok(_) => eprintln!("toilet_seat_down seed {seed}: expert failed"),
-                Err(e) => eprintln!("toilet_seat_down seed {seed}: {e}"),
-            }
-        }
-        eprintln!("toilet_seat_down: expert solved {ok}/{n}");
-        assert!(ok as f64 >= 0.95 * n as f64, "expert solved {ok} of {n}");
-    }
-
-    #[test]
-    fn doing_nothing_fails() {
-        for seed in 0..20 {
-            let env = Env::new(Box::new(ToiletSeatDown), seed, seed as usize % 2, blind()).unwrap();
-            assert!(!env.success(), "seed {seed}: solved without acting");
-            let seat = env.world.target.unwrap();
-            assert!(
-                env.world.angle(seat).abs() < 1e-6,
-                "seed {seed}: seat not upright"
-            );
         }
     }
 
