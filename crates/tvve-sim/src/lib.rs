@@ -1,12 +1,17 @@
-//! The built-in RLBench-like simulator of tvve (work in progress: issue 4, part 1).
+//! The built-in RLBench-like simulator of tvve: `quickstart` and every evaluation run on it,
+//! without CoppeliaSim.
 //!
 //! - [`World`]: rapier3d physics (fixed step, enhanced determinism) with RLBench's table, the
 //!   task objects, and a kinematic 7-DoF Panda ([`robot`]) with a parallel gripper.
 //! - [`Env`]: RLBench's action semantics (`[x y z qx qy qz qw gripper_open ignore_collisions]`,
 //!   planned motion with collision checks, attach-on-close grasp), observations with RLBench's
 //!   fields, five cameras rendered by a CPU rasteriser ([`raster`]).
-//! - [`task`]: tasks with variations, instructions and scripted experts; [`record_expert`] turns
-//!   an expert run into an RLBench-format episode.
+//! - [`task`]: fifteen tasks with variations, instructions and scripted experts;
+//!   [`record_expert`] turns an expert run into an RLBench-format episode.
+//! - [`Perturbation`]: Colosseum-style robustness factors; [`eval_seed`]: evaluation seeds that
+//!   no training demo uses.
+//!
+//! It does not know the policy: `tvve-eval` drives an [`Env`] with a model's actions.
 #![warn(missing_docs)]
 
 mod action;
