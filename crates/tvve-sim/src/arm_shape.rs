@@ -32,6 +32,15 @@ pub enum ArmPart {
     },
 }
 
+impl ArmPart {
+    /// The part's centre pose.
+    pub fn pose(&self) -> Pose {
+        match *self {
+            ArmPart::Capsule { pose, .. } | ArmPart::Cuboid { pose, .. } => pose,
+        }
+    }
+}
+
 /// The arm's parts for joint positions `q` and finger opening `finger`. The first part (the base
 /// link) stands on the table and is left out of collision checks against it.
 pub fn arm_parts(world: &World, q: &JointVector, finger: f64) -> Vec<ArmPart> {

@@ -43,6 +43,8 @@ pub struct EnvOptions {
     pub lighting: Lighting,
     /// Colosseum-style perturbation factors, drawn from the episode seed.
     pub perturbations: Vec<Perturbation>,
+    /// Let the arm push objects (see [`World::enable_arm_contacts`]); off by default.
+    pub arm_contacts: bool,
 }
 
 impl Default for EnvOptions {
@@ -53,6 +55,7 @@ impl Default for EnvOptions {
             bounds: SceneBounds::RLBENCH,
             lighting: Lighting::default(),
             perturbations: Vec::new(),
+            arm_contacts: false,
         }
     }
 }
@@ -94,6 +97,9 @@ impl Env {
         world.variation = variation;
         task.init(&mut world, &mut SeededRng::new(seed), variation)?;
         let look = perturb::apply(&options.perturbations, seed, &mut world);
+        if options.arm_contacts {
+            world.enable_arm_contacts();
+        }
         if options.perturbations.contains(&Perturbation::LightColor) {
             options.lighting.colour = look.light;
         }

@@ -182,7 +182,9 @@ pub fn in_collision(world: &World, q: &JointVector) -> bool {
         query
             .intersect_shape(to_rapier(pose), shape)
             .any(|(h, _): (ColliderHandle, _)| {
-                Some(h) != held_collider && !(skip_table && h == world.table)
+                Some(h) != held_collider
+                    && !(skip_table && h == world.table)
+                    && !world.arm_bodies.iter().any(|(_, c)| *c == h)
             })
     };
     for (k, part) in parts.iter().enumerate() {

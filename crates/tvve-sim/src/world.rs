@@ -10,6 +10,7 @@ use rapier3d::prelude::{
 use tvve_geom::Pose;
 
 use crate::SimError;
+use crate::arm_shape::{ArmPart, arm_parts};
 use crate::convert::{from_rapier, to_rapier};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::robot::{HOME, JointVector, PandaKinematics};
@@ -74,6 +75,9 @@ pub struct World {
     pub pressed: Vec<usize>,
     /// The episode's variation (set before the task's `init`).
     pub variation: usize,
+    /// Kinematic rapier bodies that follow the arm's parts, when the arm may push objects
+    /// ([`World::enable_arm_contacts`]); empty otherwise.
+    pub arm_bodies: Vec<(RigidBodyHandle, ColliderHandle)>,
 }
 
 /// Where RLBench's Panda stands: on the table, behind the workspace, facing +x.
@@ -117,6 +121,7 @@ impl World {
             target: None,
             pressed: Vec::new(),
             variation: 0,
+            arm_bodies: Vec::new(),
         }
     }
 
@@ -124,7 +129,10 @@ impl World {
     pub fn add(&mut self, spec: ObjectSpec) -> usize {
         let pose = to_rapier(&spec.pose);
         let builder = match spec.role {
-            ObjectRole::Graspable => RigidBodyBuilder::dynamic().pose(pose).ccd_enabled(true),
+            ObjectRole::Graspable => RigidBodyBuilder::dynamic()
+                .pose(pose)
+                .ccd_enabled(true)
+                .can_sleep(false),
             ObjectRole::Fixed | ObjectRole::Marker | ObjectRole::Button => {
                 RigidBodyBuilder::fixed().pose(pose)
             }
@@ -176,6 +184,12 @@ impl World {
     /// Moves the held object with the tool, then advances physics by one control step, checking
     /// that nothing blew up.
     pub fn control_step(&mut self) -> Result<(), SimError> {
+        if !self.arm_bodies.is_empty() {
+            let parts = arm_parts(self, &self.arm.q, self.arm.finger);
+            for ((body, _), part) in self.arm_bodies.iter().zip(&parts) {
+                self.physics.bodies[*body].set_next_kinematic_position(to_rapier(&part.pose()));
+            }
+        }
         if let Some((i, rel)) = self.arm.held {
             let carried = self.tcp().compose(&rel);
             let pose = match self.objects[i].spec.role {
@@ -214,6 +228,37 @@ impl World {
             }
         }
         Ok(())
+    }
+
+    /// Gives the arm physical presence: each of its parts becomes a kinematic rapier body that
+    /// follows the joints, so the arm pushes the objects it moves through (RLBench's arm is a
+    /// dynamic body). Off by default: the scripted experts are tuned without it.
+    pub fn enable_arm_contacts(&mut self) {
+        if !self.arm_bodies.is_empty() {
+            return;
+        }
+        for part in arm_parts(self, &self.arm.q, self.arm.finger) {
+            let body = self
+                .physics
+                .bodies
+                .insert(RigidBodyBuilder::kinematic_position_based().pose(to_rapier(&part.pose())));
+            let shape = match part {
+                ArmPart::Capsule {
+                    half_height,
+                    radius,
+                    ..
+                } => ColliderBuilder::capsule_z(half_height as f32, radius as f32),
+                ArmPart::Cuboid { half, .. } => {
+                    ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
+                }
+            };
+            let collider = self.physics.colliders.insert_with_parent(
+                shape.friction(0.6),
+                body,
+                &mut self.physics.bodies,
+            );
+            self.arm_bodies.push((body, collider));
+        }
     }
 
     /// Records buttons the tool centre presses (first press only).

@@ -267,3 +267,58 @@ fn collision_checked_paths_detour_around_obstacles() {
         "the detour rises over the wall (peak z {top})"
     );
 }
+
+/// With arm contacts on, the gripper pushes a block it sweeps through; without, the block stays.
+#[test]
+fn arm_contacts_push_objects_only_when_enabled() {
+    use tvve_sim::{ObjectRole, ObjectShape, ObjectSpec};
+    let displacement = |contacts: bool| {
+        let mut env = Env::new(
+            task_by_name("reach_target").unwrap(),
+            0,
+            0,
+            EnvOptions {
+                render: false,
+                arm_contacts: contacts,
+                ..EnvOptions::default()
+            },
+        )
+        .unwrap();
+        let block = env.world.add(ObjectSpec {
+            name: "pushed".into(),
+            shape: ObjectShape::Cuboid { half: [0.025; 3] },
+            material: tvve_sim::raster::Material::solid([0.5; 3]),
+            pose: tvve_geom::Pose::from_position_xyzw(
+                [0.25, -0.2, TABLE_TOP_Z + 0.025],
+                [0.0, 0.0, 0.0, 1.0],
+            )
+            .unwrap(),
+            role: ObjectRole::Graspable,
+        });
+        env.world.settle(20).unwrap();
+        let before = env.world.object_pose(block).translation;
+        let down = tvve_sim::task::top_down(0.0).to_xyzw();
+        let at = |x: f64| {
+            [
+                x,
+                -0.2,
+                TABLE_TOP_Z + 0.03,
+                down[0],
+                down[1],
+                down[2],
+                down[3],
+                0.0,
+                1.0,
+            ]
+        };
+        env.step(&at(0.1)).unwrap();
+        env.step(&at(0.4)).unwrap();
+        env.world.settle(40).unwrap();
+        (env.world.object_pose(block).translation - before).norm()
+    };
+    assert!(displacement(false) < 1e-3, "no contacts: the block stays");
+    assert!(
+        displacement(true) > 0.05,
+        "contacts: the sweep pushes the block"
+    );
+}
