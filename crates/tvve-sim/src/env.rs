@@ -60,6 +60,17 @@ impl Default for EnvOptions {
     }
 }
 
+impl EnvOptions {
+    /// The defaults without rendering: planning, physics and success checks only (fast; what
+    /// expert checks and tests use).
+    pub fn blind() -> Self {
+        EnvOptions {
+            render: false,
+            ..EnvOptions::default()
+        }
+    }
+}
+
 /// One recorded frame.
 #[derive(Debug, Clone)]
 pub struct SimFrame {

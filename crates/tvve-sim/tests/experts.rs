@@ -3,13 +3,6 @@
 use tvve_sim::task::{all_tasks, task_by_name};
 use tvve_sim::{Env, EnvOptions, record_expert};
 
-fn blind() -> EnvOptions {
-    EnvOptions {
-        render: false,
-        ..EnvOptions::default()
-    }
-}
-
 /// Expert success over 50 seeds per task (the issue asks for >= 95 %), and a do-nothing policy fails.
 #[test]
 fn experts_succeed_and_doing_nothing_fails() {
@@ -20,12 +13,18 @@ fn experts_succeed_and_doing_nothing_fails() {
         for seed in 0..n {
             let t = task_by_name(name).unwrap();
             let variation = seed as usize % t.variations();
-            match record_expert(t, seed, variation, blind()) {
+            match record_expert(t, seed, variation, EnvOptions::blind()) {
                 Ok(run) if run.success => ok += 1,
                 Ok(_) => eprintln!("{name} seed {seed}: expert failed"),
                 Err(e) => eprintln!("{name} seed {seed}: {e}"),
             }
-            let idle = Env::new(task_by_name(name).unwrap(), seed, variation, blind()).unwrap();
+            let idle = Env::new(
+                task_by_name(name).unwrap(),
+                seed,
+                variation,
+                EnvOptions::blind(),
+            )
+            .unwrap();
             assert!(!idle.success(), "{name} seed {seed}: solved without acting");
         }
         eprintln!("{name}: {ok}/{n}");

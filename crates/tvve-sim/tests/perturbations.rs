@@ -151,9 +151,8 @@ fn factors_are_seeded_independently_and_experts_still_succeed() {
     for seed in 0..20 {
         for task in ["reach_target", "pick_and_lift", "open_drawer"] {
             let opts = EnvOptions {
-                render: false,
                 perturbations: Perturbation::ALL.to_vec(),
-                ..EnvOptions::default()
+                ..EnvOptions::blind()
             };
             ok += usize::from(
                 record_expert(task_by_name(task).unwrap(), seed, seed as usize % 3, opts)

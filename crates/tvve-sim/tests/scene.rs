@@ -53,10 +53,7 @@ fn objects_rest_on_the_table_and_survive_release() {
         task_by_name("pick_and_lift").unwrap(),
         4,
         2,
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        },
+        EnvOptions::blind(),
     )
     .unwrap();
     assert!(run.success);
@@ -65,10 +62,7 @@ fn objects_rest_on_the_table_and_survive_release() {
         task_by_name("pick_and_lift").unwrap(),
         4,
         2,
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        },
+        EnvOptions::blind(),
     )
     .unwrap();
     for a in env.task().expert(&env.world) {
@@ -99,10 +93,7 @@ fn invalid_actions_end_the_episode_with_typed_errors() {
         task_by_name("reach_target").unwrap(),
         0,
         0,
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        },
+        EnvOptions::blind(),
     )
     .unwrap();
     let down = [1.0, 0.0, 0.0, 0.0];
@@ -177,10 +168,7 @@ fn a_physics_blow_up_is_reported_not_ignored() {
         task_by_name("pick_and_lift").unwrap(),
         0,
         0,
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        },
+        EnvOptions::blind(),
     )
     .unwrap();
     let block = env.world.find("block").unwrap();
@@ -199,10 +187,7 @@ fn episodes_end_after_25_policy_steps() {
         task_by_name("reach_target").unwrap(),
         0,
         0,
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        },
+        EnvOptions::blind(),
     )
     .unwrap();
     let t = env.world.tcp();
@@ -278,9 +263,8 @@ fn arm_contacts_push_objects_only_when_enabled() {
             0,
             0,
             EnvOptions {
-                render: false,
                 arm_contacts: contacts,
-                ..EnvOptions::default()
+                ..EnvOptions::blind()
             },
         )
         .unwrap();

@@ -6,18 +6,11 @@ use tvve_data::{KeyframeInput, discover_keyframes};
 use tvve_sim::task::{COLOURS, PutBlockInBin, StackBlocks, Task};
 use tvve_sim::{Env, EnvOptions, record_expert};
 
-fn blind() -> EnvOptions {
-    EnvOptions {
-        render: false,
-        ..EnvOptions::default()
-    }
-}
-
 /// The keyframes `tvve-data` discovers in a recorded demo.
 fn demo_keyframes(make: fn() -> Box<dyn Task>, seed: u64) -> Vec<usize> {
     let task = make();
     let variation = seed as usize % task.variations();
-    let run = record_expert(task, seed, variation, blind()).unwrap();
+    let run = record_expert(task, seed, variation, EnvOptions::blind()).unwrap();
     assert!(run.success, "seed {seed}: expert failed");
     let frames: Vec<KeyframeInput<'_>> = run
         .record
@@ -34,7 +27,7 @@ fn demo_keyframes(make: fn() -> Box<dyn Task>, seed: u64) -> Vec<usize> {
 
 /// The poses of every object right after init.
 fn initial_poses(make: fn() -> Box<dyn Task>, seed: u64) -> Vec<([f64; 3], [f64; 4])> {
-    let env = Env::new(make(), seed, 1, blind()).unwrap();
+    let env = Env::new(make(), seed, 1, EnvOptions::blind()).unwrap();
     (0..env.world.objects.len())
         .map(|i| {
             let p = env.world.object_pose(i);
@@ -90,6 +83,6 @@ fn instructions_name_the_colour_and_unknown_variations_fail() {
                 "{phrasings:?}"
             );
         }
-        assert!(Env::new(make(), 0, COLOURS.len(), blind()).is_err());
+        assert!(Env::new(make(), 0, COLOURS.len(), EnvOptions::blind()).is_err());
     }
 }

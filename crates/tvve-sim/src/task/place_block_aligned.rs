@@ -175,17 +175,18 @@ mod tests {
     use super::*;
     use crate::{Env, EnvOptions};
 
-    fn blind() -> EnvOptions {
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        }
-    }
-
     #[test]
     fn unknown_variation_is_an_error() {
         let task = PlaceBlockAligned;
-        assert!(Env::new(Box::new(PlaceBlockAligned), 0, task.variations(), blind()).is_err());
+        assert!(
+            Env::new(
+                Box::new(PlaceBlockAligned),
+                0,
+                task.variations(),
+                EnvOptions::blind()
+            )
+            .is_err()
+        );
         for (v, (colour, _)) in PAD_COLOURS.iter().enumerate() {
             let phrasings = task.instructions(v);
             assert!(phrasings.len() >= 3 && phrasings.iter().all(|s| s.contains(colour)));
@@ -198,7 +199,13 @@ mod tests {
     fn misaligned_placement_fails() {
         for seed in 0..10 {
             let variation = seed as usize % PAD_COLOURS.len();
-            let mut env = Env::new(Box::new(PlaceBlockAligned), seed, variation, blind()).unwrap();
+            let mut env = Env::new(
+                Box::new(PlaceBlockAligned),
+                seed,
+                variation,
+                EnvOptions::blind(),
+            )
+            .unwrap();
             let actions = PlaceBlockAligned.actions(&env.world, 20f64.to_radians());
             for a in &actions {
                 env.step(a).unwrap();

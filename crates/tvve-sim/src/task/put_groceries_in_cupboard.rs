@@ -212,16 +212,17 @@ mod tests {
     use super::*;
     use crate::{Env, EnvOptions};
 
-    fn blind() -> EnvOptions {
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        }
-    }
-
     #[test]
     fn unknown_variation_is_an_error() {
-        assert!(Env::new(Box::new(PutGroceriesInCupboard), 0, ITEMS.len(), blind()).is_err());
+        assert!(
+            Env::new(
+                Box::new(PutGroceriesInCupboard),
+                0,
+                ITEMS.len(),
+                EnvOptions::blind()
+            )
+            .is_err()
+        );
         for (v, (name, _)) in ITEMS.iter().enumerate() {
             let instructions = PutGroceriesInCupboard.instructions(v);
             assert!(instructions.len() >= 3 && instructions.iter().all(|s| s.contains(name)));
@@ -232,8 +233,13 @@ mod tests {
     fn an_item_released_in_front_of_the_cupboard_does_not_count() {
         for seed in 0..6 {
             let variation = seed as usize % ITEMS.len();
-            let mut env =
-                Env::new(Box::new(PutGroceriesInCupboard), seed, variation, blind()).unwrap();
+            let mut env = Env::new(
+                Box::new(PutGroceriesInCupboard),
+                seed,
+                variation,
+                EnvOptions::blind(),
+            )
+            .unwrap();
             let mut actions = env.task().expert(&env.world);
             // Up to the pose in front of the opening, then open there instead of going in.
             actions.truncate(4);

@@ -162,13 +162,6 @@ mod tests {
     use super::*;
     use crate::{Env, EnvOptions};
 
-    fn blind() -> EnvOptions {
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        }
-    }
-
     #[test]
     fn unknown_variation_is_an_error() {
         let task = SlideBlockToColorTarget;
@@ -177,7 +170,7 @@ mod tests {
                 Box::new(SlideBlockToColorTarget),
                 0,
                 task.variations(),
-                blind()
+                EnvOptions::blind()
             )
             .is_err()
         );

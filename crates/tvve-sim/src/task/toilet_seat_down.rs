@@ -183,16 +183,17 @@ mod tests {
     use super::*;
     use crate::{Env, EnvOptions};
 
-    fn blind() -> EnvOptions {
-        EnvOptions {
-            render: false,
-            ..EnvOptions::default()
-        }
-    }
-
     #[test]
     fn unknown_variation_is_an_error() {
-        assert!(Env::new(Box::new(ToiletSeatDown), 0, SEATS.len(), blind()).is_err());
+        assert!(
+            Env::new(
+                Box::new(ToiletSeatDown),
+                0,
+                SEATS.len(),
+                EnvOptions::blind()
+            )
+            .is_err()
+        );
         for (v, (colour, _)) in SEATS.iter().enumerate() {
             let instructions = ToiletSeatDown.instructions(v);
             assert!(instructions.len() >= 3 && instructions.iter().all(|s| s.contains(colour)));
@@ -202,8 +203,13 @@ mod tests {
     #[test]
     fn a_seat_let_go_part_way_down_does_not_count() {
         for seed in 0..4 {
-            let mut env =
-                Env::new(Box::new(ToiletSeatDown), seed, seed as usize % 2, blind()).unwrap();
+            let mut env = Env::new(
+                Box::new(ToiletSeatDown),
+                seed,
+                seed as usize % 2,
+                EnvOptions::blind(),
+            )
+            .unwrap();
             let mut actions = env.task().expert(&env.world);
             // Two of the three steps along the arc (60 degrees), then open there.
             actions.truncate(4);

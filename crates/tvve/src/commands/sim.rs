@@ -215,10 +215,7 @@ pub fn show(args: &SimShowArgs) -> Result<()> {
 
 /// `tvve bench sim [--json]`.
 pub fn bench(args: &BenchSimArgs) -> Result<()> {
-    let blind = EnvOptions {
-        render: false,
-        ..EnvOptions::default()
-    };
+    let blind = EnvOptions::blind();
     let rendered = EnvOptions::default();
     let (mut steps, mut t_blind, mut t_render) = (0usize, 0.0, 0.0);
     for seed in 0..args.episodes as u64 {
