@@ -1,0 +1,433 @@
+//! Model configuration: the `small` and `paper` presets and TOML files users copy and edit.
+//!
+//! Every section rejects unknown keys, so a typo in a hand-edited file is an error that names
+//! the key instead of a silently ignored setting.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::ModelError;
+
+/// The whole model: both MVTs, TaskMoE, MVEP, the action head, the text encoder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// A label for reports.
+    pub name: String,
+    /// Side of every rendered view in pixels (stage 1 and stage 2).
+    pub image_size: usize,
+    /// Side of a square patch (the patchify convolution's kernel and stride).
+    pub patch_size: usize,
+    /// Channels after the patchify convolution (RVT-2: 64); the proprio embedding has as many.
+    pub patch_channels: usize,
+    /// Width of the attention trunk (RVT-2: 512).
+    pub width: usize,
+    /// Attention layers: the first half attend within each view, the second half across all
+    /// views and the language tokens (RVT-2: 8).
+    pub depth: usize,
+    /// Attention heads (width must divide by it).
+    pub heads: usize,
+    /// Feed-forward expansion of the trunk blocks.
+    pub ff_mult: usize,
+    /// Channels of the feature maps the heatmap decoder and the action head read (RVT-2: 128).
+    pub feature_channels: usize,
+    /// Length of the proprioception vector: [gripper open, left finger, right finger] as ARP.
+    pub proprio_dim: usize,
+    /// Number of tasks the task embedding and the task-gate matrix have rows for.
+    pub num_tasks: usize,
+    /// Stage-2 zoom factor around the stage-1 point (RVT-2: 4).
+    pub zoom: f64,
+    /// Training noise on the zoom centre, cube units (RVT-2: 0.1 = +-5 cm).
+    pub zoom_noise: f64,
+    /// Resolution of the voxel lattice heatmaps are searched on (RVT-2: 224).
+    pub search_grid: usize,
+    /// TaskMoE (Appendix B).
+    pub moe: MoeConfig,
+    /// The Multi-Viewpoint Exploration Policy.
+    pub mvep: MvepConfig,
+    /// The action head.
+    pub head: HeadConfig,
+    /// The instruction encoder.
+    pub text: TextConfig,
+}
+
+/// TaskMoE settings (Appendix B; defaults of the official code where the paper is silent).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MoeConfig {
+    /// Off: the ablation "without TaskMoE" (the trunk is the plain MVT).
+    pub enabled: bool,
+    /// TaskMoE layers inserted between the per-view and the joint halves of each MVT.
+    pub layers: usize,
+    /// Size of the shared expert pool N_E.
+    pub experts: usize,
+    /// Number of latent gates N_G (fewer than tasks).
+    pub gates: usize,
+    /// Experts per token (k).
+    pub top_k: usize,
+    /// Capacity = max(min_capacity, ceil(capacity_factor * tokens * slots / buckets)).
+    pub capacity_factor: f64,
+    /// Smallest capacity of a gate or expert.
+    pub min_capacity: usize,
+    /// Hidden expansion of each expert's feed-forward network.
+    pub expert_ff_mult: usize,
+    /// lambda_g: gate balance loss weight.
+    pub gate_balance: f64,
+    /// lambda_e: expert balance loss weight.
+    pub expert_balance: f64,
+    /// eta_g: weight of the (subtracted) gate entropy.
+    pub gate_entropy: f64,
+    /// eta_e: weight of the (subtracted) expert entropy.
+    pub expert_entropy: f64,
+    /// lambda_sem: weight of the semantic regulariser on the task-gate matrix.
+    pub semantic: f64,
+}
+
+/// MVEP settings (paper Section 3.3, Appendix C).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MvepConfig {
+    /// Number of virtual views K.
+    pub views: usize,
+    /// Points sampled by FPS from the zoomed cloud (2048).
+    pub points: usize,
+    /// Embedding width of the global feature and the heads (512).
+    pub hidden: usize,
+    /// Radial range of the camera centre in zoomed cube units.
+    pub r_min: f64,
+    /// See `r_min`.
+    pub r_max: f64,
+}
+
+/// Which action head predicts stage-2 points, rotation, gripper and collision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HeadKind {
+    /// ARP's autoregressive policy with chunk-causal attention (the paper's choice).
+    Autoregressive,
+    /// RVT-2's MLP rotation head over pooled features.
+    Rvt2,
+}
+
+/// Action-head settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeadConfig {
+    /// Autoregressive (default) or RVT-2 style.
+    pub kind: HeadKind,
+    /// Width of the head's token stream (ARP: 128).
+    pub width: usize,
+    /// Self-attention layers of the autoregressive head.
+    pub layers: usize,
+    /// Heads of the autoregressive head.
+    pub heads: usize,
+    /// Rotation bins per axis (72 x 5 degrees).
+    pub rotation_bins: usize,
+}
+
+/// Instruction encoder choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TextEncoderKind {
+    /// A trainable embedding over a word vocabulary built from the training instructions.
+    Learned,
+    /// Frozen MiniLM-L6 token features (384-d), from files the user points to.
+    Minilm,
+}
+
+/// Text settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TextConfig {
+    /// Learned (default) or MiniLM.
+    pub encoder: TextEncoderKind,
+    /// Instruction tokens kept (longer instructions are cut, shorter ones padded and masked).
+    pub max_tokens: usize,
+    /// Width of the learned word embedding (MiniLM: fixed 384).
+    pub embedding_dim: usize,
+}
+
+impl ModelConfig {
+    /// The configuration that trains on a CPU: 112^2 views, patch 8, width 128, 4 layers.
+    pub fn small() -> Self {
+        ModelConfig {
+            name: "small".into(),
+            image_size: 112,
+            patch_size: 8,
+            patch_channels: 32,
+            width: 128,
+            depth: 4,
+            heads: 4,
+            ff_mult: 2,
+            feature_channels: 64,
+            proprio_dim: 3,
+            num_tasks: 18,
+            zoom: 4.0,
+            zoom_noise: 0.1,
+            search_grid: 112,
+            moe: MoeConfig {
+                enabled: true,
+                layers: 1,
+                experts: 8,
+                gates: 4,
+                top_k: 2,
+                capacity_factor: 1.25,
+                min_capacity: 4,
+                expert_ff_mult: 2,
+                gate_balance: 1e-2,
+                expert_balance: 1e-2,
+                gate_entropy: 1e-2,
+                expert_entropy: 1e-2,
+                semantic: 1e-4,
+            },
+            mvep: MvepConfig {
+                views: 3,
+                points: 1024,
+                hidden: 256,
+                r_min: 0.75,
+                r_max: 1.3,
+            },
+            head: HeadConfig {
+                kind: HeadKind::Autoregressive,
+                width: 64,
+                layers: 2,
+                heads: 4,
+                rotation_bins: 72,
+            },
+            text: TextConfig {
+                encoder: TextEncoderKind::Learned,
+                max_tokens: 16,
+                embedding_dim: 64,
+            },
+        }
+    }
+
+    /// The paper's size: 224^2 views, patch 14, width 512, 8 layers, 8 heads, N_E 16, N_G 8.
+    pub fn paper() -> Self {
+        ModelConfig {
+            name: "paper".into(),
+            image_size: 224,
+            patch_size: 14,
+            patch_channels: 64,
+            width: 512,
+            depth: 8,
+            heads: 8,
+            ff_mult: 4,
+            feature_channels: 128,
+            search_grid: 224,
+            moe: MoeConfig {
+                experts: 16,
+                gates: 8,
+                expert_ff_mult: 4,
+                ..Self::small().moe
+            },
+            mvep: MvepConfig {
+                points: 2048,
+                hidden: 512,
+                ..Self::small().mvep
+            },
+            head: HeadConfig {
+                width: 128,
+                layers: 4,
+                heads: 8,
+                ..Self::small().head
+            },
+            text: TextConfig {
+                embedding_dim: 128,
+                max_tokens: 24,
+                ..Self::small().text
+            },
+            ..Self::small()
+        }
+    }
+
+    /// A preset by name (`small`, `paper`) or a TOML file.
+    pub fn resolve(name_or_path: &str) -> Result<Self, ModelError> {
+        match name_or_path {
+            "small" => Ok(Self::small()),
+            "paper" => Ok(Self::paper()),
+            path => Self::from_toml_file(Path::new(path)),
+        }
+    }
+
+    /// Reads and validates a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml_str(&text).map_err(|e| match e {
+            ModelError::Config { message, .. } => ModelError::Config {
+                source_name: path.display().to_string(),
+                message,
+            },
+            other => other,
+        })
+    }
+
+    /// Parses and validates TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
+        let config: ModelConfig = toml::from_str(text).map_err(|e| ModelError::Config {
+            source_name: "<toml>".into(),
+            message: e.to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The TOML text of this configuration.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a ModelConfig always serialises")
+    }
+
+    /// Checks the relations between fields, naming the offending one.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad = |field: &str, value: String, why: &str| {
+            Err(ModelError::Config {
+                source_name: self.name.clone(),
+                message: format!("{field} = {value}: {why}"),
+            })
+        };
+        if self.patch_size == 0 || !self.image_size.is_multiple_of(self.patch_size) {
+            return bad(
+                "image_size",
+                self.image_size.to_string(),
+                &format!(
+                    "must be a positive multiple of patch_size {}",
+                    self.patch_size
+                ),
+            );
+        }
+        if self.heads == 0 || !self.width.is_multiple_of(self.heads) {
+            return bad("heads", self.heads.to_string(), "must divide width");
+        }
+        if self.depth < 2 || !self.depth.is_multiple_of(2) {
+            return bad("depth", self.depth.to_string(), "must be even and >= 2");
+        }
+        if !self.patch_channels.is_multiple_of(4) || self.patch_channels == 0 {
+            return bad(
+                "patch_channels",
+                self.patch_channels.to_string(),
+                "must be a positive multiple of 4 (GroupNorm(4))",
+            );
+        }
+        if self.num_tasks == 0 {
+            return bad("num_tasks", "0".into(), "must be positive");
+        }
+        if self.zoom.is_nan() || self.zoom <= 0.0 {
+            return bad("zoom", self.zoom.to_string(), "must be positive");
+        }
+        let m = &self.moe;
+        if m.enabled && (m.experts == 0 || m.gates == 0 || m.top_k == 0 || m.top_k > m.experts) {
+            return bad(
+                "moe.top_k",
+                m.top_k.to_string(),
+                "needs 1 <= top_k <= experts and at least one gate",
+            );
+        }
+        if m.enabled && !self.width.is_multiple_of(self.heads) {
+            return bad(
+                "moe",
+                "heads".into(),
+                "cross-attention heads must divide width",
+            );
+        }
+        let v = &self.mvep;
+        if v.views == 0 {
+            return bad("mvep.views", "0".into(), "needs at least one view");
+        }
+        if !(v.r_min > 0.0 && v.r_max > v.r_min) {
+            return bad(
+                "mvep.r_min",
+                format!("{} (r_max {})", v.r_min, v.r_max),
+                "needs 0 < r_min < r_max",
+            );
+        }
+        if self.head.heads == 0 || !self.head.width.is_multiple_of(self.head.heads) {
+            return bad(
+                "head.heads",
+                self.head.heads.to_string(),
+                "must divide head.width",
+            );
+        }
+        if self.head.rotation_bins < 2 {
+            return bad(
+                "head.rotation_bins",
+                self.head.rotation_bins.to_string(),
+                "must be >= 2",
+            );
+        }
+        if self.text.max_tokens == 0 {
+            return bad("text.max_tokens", "0".into(), "must be positive");
+        }
+        Ok(())
+    }
+
+    /// Patches along one side of a view.
+    pub fn patches_per_side(&self) -> usize {
+        self.image_size / self.patch_size
+    }
+
+    /// Width of the language features entering the MVT.
+    pub fn language_dim(&self) -> usize {
+        match self.text.encoder {
+            TextEncoderKind::Learned => self.text.embedding_dim,
+            TextEncoderKind::Minilm => crate::text::MINILM_DIM,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_round_trip_through_toml() {
+        for c in [ModelConfig::small(), ModelConfig::paper()] {
+            c.validate().unwrap();
+            assert_eq!(ModelConfig::from_toml_str(&c.to_toml()).unwrap(), c);
+        }
+    }
+
+    #[test]
+    fn unknown_key_is_named() {
+        let text = ModelConfig::small()
+            .to_toml()
+            .replace("zoom = 4.0", "zoom = 4.0\nzooom = 3");
+        let err = ModelConfig::from_toml_str(&text).unwrap_err().to_string();
+        assert!(err.contains("zooom"), "{err}");
+    }
+
+    #[test]
+    fn bad_relation_names_the_field() {
+        let mut c = ModelConfig::small();
+        c.image_size = 100;
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("image_size = 100"), "{err}");
+    }
+
+    #[test]
+    fn shipped_toml_files_match_the_presets() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+        for (file, preset) in [
+            ("small.toml", ModelConfig::small()),
+            ("paper.toml", ModelConfig::paper()),
+        ] {
+            // `TVVE_WRITE_CONFIGS=1 cargo test -p tvve-model shipped` regenerates the files.
+            if std::env::var_os("TVVE_WRITE_CONFIGS").is_some() {
+                let header = format!(
+                    "# The `{}` preset of tvve-model. Copy, edit and pass with --config FILE.toml;\n\
+                     # unknown keys are rejected. Field meanings: crates/tvve-model/src/config.rs\n\n",
+                    preset.name
+                );
+                std::fs::write(dir.join(file), header + &preset.to_toml()).unwrap();
+            }
+            assert_eq!(
+                ModelConfig::from_toml_file(&dir.join(file)).unwrap(),
+                preset,
+                "{file}"
+            );
+        }
+    }
+}

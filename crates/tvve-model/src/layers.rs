@@ -1,0 +1,110 @@
+//! Building blocks shared by the MVT, TaskMoE and the action head: a GELU feed-forward network
+//! and a pre-norm transformer block (RVT-2's `PreNorm` attention + feed-forward, dropout off so
+//! that a seed fixes a training run).
+
+use burn::module::Module;
+use burn::nn::attention::{MhaInput, MultiHeadAttention, MultiHeadAttentionConfig};
+use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
+use burn::tensor::activation::gelu;
+use burn::tensor::{Bool, Device, Tensor};
+
+/// `Linear -> GELU -> Linear`.
+#[derive(Module, Debug)]
+pub struct FeedForward {
+    fc1: Linear,
+    fc2: Linear,
+}
+
+impl FeedForward {
+    /// `d -> hidden -> out`.
+    pub fn new(d: usize, hidden: usize, out: usize, device: &Device) -> Self {
+        FeedForward {
+            fc1: LinearConfig::new(d, hidden).init(device),
+            fc2: LinearConfig::new(hidden, out).init(device),
+        }
+    }
+
+    /// Applies the network to the last axis.
+    pub fn forward<const D: usize>(&self, x: Tensor<D>) -> Tensor<D> {
+        self.fc2.forward(gelu(self.fc1.forward(x)))
+    }
+}
+
+/// `x + Attn(LN(x))`, then `x + FF(LN(x))`.
+#[derive(Module, Debug)]
+pub struct TransformerBlock {
+    norm_attn: LayerNorm,
+    attn: MultiHeadAttention,
+    norm_ff: LayerNorm,
+    ff: FeedForward,
+}
+
+impl TransformerBlock {
+    /// A block of width `d` with `heads` heads and an `ff_mult * d` hidden layer.
+    pub fn new(d: usize, heads: usize, ff_mult: usize, device: &Device) -> Self {
+        TransformerBlock {
+            norm_attn: LayerNormConfig::new(d).init(device),
+            attn: MultiHeadAttentionConfig::new(d, heads)
+                .with_dropout(0.0)
+                .init(device),
+            norm_ff: LayerNormConfig::new(d).init(device),
+            ff: FeedForward::new(d, ff_mult * d, d, device),
+        }
+    }
+
+    /// Self-attention over `x: [batch, tokens, d]`. `pad: [batch, tokens]` marks keys to ignore;
+    /// `mask: [batch, tokens, tokens]` marks (query, key) pairs to ignore (true = masked).
+    pub fn forward(
+        &self,
+        x: Tensor<3>,
+        pad: Option<Tensor<2, Bool>>,
+        mask: Option<Tensor<3, Bool>>,
+    ) -> Tensor<3> {
+        let h = self.norm_attn.forward(x.clone());
+        let mut input = MhaInput::self_attn(h);
+        if let Some(pad) = pad {
+            input = input.mask_pad(pad);
+        }
+        if let Some(mask) = mask {
+            input = input.mask_attn(mask);
+        }
+        let x = x + self.attn.forward(input).context;
+        let h = self.norm_ff.forward(x.clone());
+        x + self.ff.forward(h)
+    }
+}
+
+/// `[n, d]` rows of a float tensor built from host data.
+pub fn tensor_2d(values: Vec<f32>, rows: usize, cols: usize, device: &Device) -> Tensor<2> {
+    Tensor::from_data(burn::tensor::TensorData::new(values, [rows, cols]), device)
+}
+
+/// Host copy of a float tensor (row-major).
+pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.try_into_vec_as::<f32>()
+        .expect("float tensor data converts to f32")
+}
+
+/// A boolean tensor of `shape` that is false everywhere (no padding).
+pub fn all_false(shape: [usize; 2], device: &Device) -> Tensor<2, Bool> {
+    Tensor::from_data(
+        burn::tensor::TensorData::new(vec![false; shape[0] * shape[1]], shape),
+        device,
+    )
+}
+
+/// An integer tensor of `shape` from host values.
+pub fn int_tensor<const D: usize>(
+    values: Vec<i64>,
+    shape: [usize; D],
+    device: &Device,
+) -> Tensor<D, burn::tensor::Int> {
+    Tensor::from_data(burn::tensor::TensorData::new(values, shape), device)
+}
+
+/// A standard normal draw (Box-Muller) from the project's seeded generator.
+pub fn standard_normal(rng: &mut tvve_geom::SeededRng) -> f64 {
+    let u1 = rng.next_f64().max(f64::MIN_POSITIVE);
+    let u2 = rng.next_f64();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
