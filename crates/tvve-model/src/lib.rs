@@ -18,6 +18,7 @@
 //! run.
 
 mod config;
+pub mod cost;
 mod error;
 pub mod head;
 pub mod layers;

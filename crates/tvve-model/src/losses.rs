@@ -21,6 +21,17 @@ pub fn heatmap_cross_entropy(
     per_view.sum_dim(1).reshape([b]) / count
 }
 
+/// The smallest value [`heatmap_cross_entropy`] can reach: the entropy of the (soft) targets,
+/// averaged over visible views, `[batch]`. Cross-entropy minus this is the KL divergence, the
+/// part training can remove.
+pub fn heatmap_target_entropy(target: Tensor<3>, visible: Tensor<2>) -> Tensor<1> {
+    let [b, v, _] = target.dims();
+    let logt = target.clone().clamp_min(1e-30).log();
+    let per_view = (target * logt).sum_dim(2).reshape([b, v]).neg() * visible.clone();
+    let count = visible.sum_dim(1).reshape([b]).clamp_min(1.0);
+    per_view.sum_dim(1).reshape([b]) / count
+}
+
 /// Cross-entropy of `logits: [batch, classes]` against `labels: [batch]`.
 pub fn class_cross_entropy(logits: Tensor<2>, labels: Tensor<1, Int>) -> Tensor<1> {
     let [b, _] = logits.dims();

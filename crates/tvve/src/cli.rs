@@ -261,6 +261,22 @@ pub enum BenchCommand {
     /// Simulator speed: control steps per second with the five cameras rendered, render time
     /// per step, and the time to generate and write one demo.
     Sim(BenchSimArgs),
+    /// One full TVVE inference step (renders, both MVTs, MVEP, head) for the `small` and
+    /// `paper` presets: median latency, per-stage breakdown, parameters, estimated MACs.
+    Model(BenchModelArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchModelArgs {
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Timed steps per preset (`paper` runs at most 3).
+    #[arg(long, default_value_t = 10)]
+    pub repeats: usize,
+    /// Comma-separated presets or TOML files.
+    #[arg(long, default_value = "small,paper")]
+    pub configs: String,
 }
 
 #[derive(Debug, Args)]

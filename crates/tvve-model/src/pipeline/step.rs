@@ -23,7 +23,9 @@ use super::inputs::{
 };
 use crate::head::Teacher;
 use crate::layers::{int_tensor, to_vec};
-use crate::losses::{class_cross_entropy, heatmap_cross_entropy, rotation_cross_entropy};
+use crate::losses::{
+    class_cross_entropy, heatmap_cross_entropy, heatmap_target_entropy, rotation_cross_entropy,
+};
 use crate::mvep::{MvepOutput, POINT_FEATURES, VIEW_PARAMS, random_views, squash};
 use crate::mvt::MvtInput;
 use crate::taskmoe::RoutingStats;
@@ -95,6 +97,8 @@ pub struct LossTerms {
     pub collision: Tensor<1>,
     /// TaskMoE auxiliary terms of both MVTs.
     pub moe: Tensor<1>,
+    /// The floor of `coarse + fine`: the entropy of their soft targets (constant).
+    pub heatmap_floor: Tensor<1>,
 }
 
 impl LossTerms {
@@ -107,6 +111,12 @@ impl LossTerms {
             + self.collision.clone())
         .mean()
             + self.moe.clone()
+    }
+
+    /// `total - heatmap floor`: the part of the loss training can remove (the KL divergence of
+    /// the heatmaps, plus the other terms), `[1]`.
+    pub fn excess(&self) -> Tensor<1> {
+        self.total() - self.heatmap_floor.clone().mean()
     }
 
     /// Host values of the batch means, by name (for metrics).
@@ -407,6 +417,7 @@ impl Tvve {
         let refs1: Vec<&Prepared> = prep1.iter().map(|(p, _)| p).collect();
         let out1 = self.mvt1.forward(self.mvt_input(&batch, &refs1));
         let (t1, v1) = target_tensors(&refs1, &device);
+        let floor1 = heatmap_target_entropy(t1.clone(), v1.clone());
         let coarse = heatmap_cross_entropy(out1.heatmaps, t1, v1);
 
         // Zoom around the ground truth (+ noise), as RVT-2 trains stage 2.
@@ -448,6 +459,7 @@ impl Tvve {
             self.head
                 .stage2_heatmaps(&self.mvt2, features.clone(), stage1_point.clone());
         let (t2, v2) = target_tensors(&refs2, &device);
+        let floor2 = heatmap_target_entropy(t2.clone(), v2.clone());
         let fine = heatmap_cross_entropy(fine_heatmaps.clone(), t2, v2);
         let centre_px = size as f64 / 2.0;
         let pixels: Vec<(f64, f64)> = prep2
@@ -507,6 +519,7 @@ impl Tvve {
                 gripper: class_cross_entropy(logits.gripper, grip),
                 collision: class_cross_entropy(logits.collision, col),
                 moe: moe.total(),
+                heatmap_floor: floor1 + floor2,
             },
             routing,
             policy,

@@ -1,5 +1,6 @@
 //! One function per subcommand; each converts clap arguments into library calls.
 
+mod bench_model;
 mod bench_render;
 mod data;
 mod render;
@@ -23,5 +24,6 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sim(SimCommand::Gen(args)) => sim::gen_demos(&args),
         Command::Sim(SimCommand::Show(args)) => sim::show(&args),
         Command::Bench(BenchCommand::Sim(args)) => sim::bench(&args),
+        Command::Bench(BenchCommand::Model(args)) => bench_model::run(&args),
     }
 }
