@@ -97,7 +97,7 @@ fn mvep_samples_lie_in_range_and_log_prob_is_the_closed_form_gaussian() {
     let logp = out.log_prob(&u).try_into_vec_as::<f32>().unwrap();
     let mean = out.mean.clone().try_into_vec_as::<f32>().unwrap();
     let log_std = out.log_std.clone().try_into_vec_as::<f32>().unwrap();
-    for i in 0..b {
+    for (i, &got) in logp.iter().enumerate() {
         let mut expected = 0.0f64;
         for j in 0..k * VIEW_PARAMS {
             let idx = i * k * VIEW_PARAMS + j;
@@ -109,9 +109,8 @@ fn mvep_samples_lie_in_range_and_log_prob_is_the_closed_form_gaussian() {
                 - 0.5 * (2.0 * std::f64::consts::PI).ln();
         }
         assert!(
-            (logp[i] as f64 - expected).abs() < 1e-3 * expected.abs().max(1.0),
-            "{} vs {expected}",
-            logp[i]
+            (got as f64 - expected).abs() < 1e-3 * expected.abs().max(1.0),
+            "{got} vs {expected}"
         );
     }
     // Same seed, same samples.
