@@ -8,11 +8,9 @@ use std::time::Instant;
 use burn::tensor::activation::softmax;
 use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 use rayon::prelude::*;
-use serde::Serialize;
 use tvve_geom::rotation::bins_to_quat;
 use tvve_geom::{
-    Camera, Cube, CubePoint, LookAtParams, Projection, SceneBounds, SeededRng, Similarity,
-    cube_cameras,
+    Camera, Cube, CubePoint, LookAtParams, Projection, SeededRng, Similarity, cube_cameras,
 };
 use tvve_render::{RenderOptions, most_likely_point};
 
@@ -21,6 +19,7 @@ use super::inputs::{
     ActionTarget, Language, Observation, Prepared, mvep_points, prepare_stage1_batch,
     prepare_stage2,
 };
+use super::types::{Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource};
 use crate::head::Teacher;
 use crate::layers::{int_tensor, to_vec};
 use crate::losses::{
@@ -28,186 +27,7 @@ use crate::losses::{
 };
 use crate::mvep::{MvepOutput, POINT_FEATURES, VIEW_PARAMS, random_views, squash};
 use crate::mvt::MvtInput;
-use crate::taskmoe::RoutingStats;
 use crate::{ModelConfig, ModelError};
-
-/// Where the stage-2 views come from (the paper's view ablation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ViewSource {
-    /// MVEP's views (sampled or its mean, see [`StepOptions::sample_views`]).
-    Learned,
-    /// The three fixed cube views of stage 1 (RVT-2's stage 2).
-    Fixed,
-    /// Uniformly random views in MVEP's ranges.
-    Random,
-}
-
-/// How a step runs.
-#[derive(Debug, Clone)]
-pub struct StepOptions {
-    /// Stage-2 views.
-    pub views: ViewSource,
-    /// With learned views: sample from the policy (PPO) instead of taking its mean.
-    pub sample_views: bool,
-    /// Add the training noise (+- `zoom_noise`) to the zoom centre.
-    pub zoom_noise: bool,
-    /// Seed of every random choice of the step (noise, samples, FPS, random views).
-    pub seed: u64,
-    /// Scene bounds the cloud is cropped to and normalised by.
-    pub bounds: SceneBounds,
-}
-
-impl StepOptions {
-    /// Stage-1 training: fixed views, zoom noise on.
-    pub fn training(seed: u64, bounds: SceneBounds) -> Self {
-        StepOptions {
-            views: ViewSource::Fixed,
-            sample_views: false,
-            zoom_noise: true,
-            seed,
-            bounds,
-        }
-    }
-
-    /// Inference with learned, deterministic views.
-    pub fn inference(bounds: SceneBounds) -> Self {
-        StepOptions {
-            views: ViewSource::Learned,
-            sample_views: false,
-            zoom_noise: false,
-            seed: 0,
-            bounds,
-        }
-    }
-}
-
-/// Per-sample losses `[batch]` and the TaskMoE total `[1]`.
-#[derive(Debug, Clone)]
-pub struct LossTerms {
-    /// Stage-1 heatmaps.
-    pub coarse: Tensor<1>,
-    /// Stage-2 heatmaps.
-    pub fine: Tensor<1>,
-    /// Three rotation axes.
-    pub rotation: Tensor<1>,
-    /// Gripper open.
-    pub gripper: Tensor<1>,
-    /// Ignore collisions.
-    pub collision: Tensor<1>,
-    /// TaskMoE auxiliary terms of both MVTs.
-    pub moe: Tensor<1>,
-    /// The floor of `coarse + fine`: the entropy of their soft targets (constant).
-    pub heatmap_floor: Tensor<1>,
-}
-
-impl LossTerms {
-    /// Eq. L_s1 plus the TaskMoE terms, averaged over the batch: `[1]`.
-    pub fn total(&self) -> Tensor<1> {
-        (self.coarse.clone()
-            + self.fine.clone()
-            + self.rotation.clone()
-            + self.gripper.clone()
-            + self.collision.clone())
-        .mean()
-            + self.moe.clone()
-    }
-
-    /// `total - heatmap floor`: the part of the loss training can remove (the KL divergence of
-    /// the heatmaps, plus the other terms), `[1]`.
-    pub fn excess(&self) -> Tensor<1> {
-        self.total() - self.heatmap_floor.clone().mean()
-    }
-
-    /// Host values of the batch means, by name (for metrics).
-    pub fn means(&self) -> Vec<(&'static str, f64)> {
-        [
-            ("coarse", &self.coarse),
-            ("fine", &self.fine),
-            ("rotation", &self.rotation),
-            ("gripper", &self.gripper),
-            ("collision", &self.collision),
-            ("moe", &self.moe),
-        ]
-        .into_iter()
-        .map(|(n, t)| (n, to_vec(t.clone().mean())[0] as f64))
-        .collect()
-    }
-}
-
-/// Everything a training pass produces.
-#[derive(Debug, Clone)]
-pub struct StepOutput {
-    /// The losses.
-    pub losses: LossTerms,
-    /// Routing statistics of MVT-1 and MVT-2 (merge them for totals).
-    pub routing: [RoutingStats; 2],
-    /// MVEP's distribution (learned views only).
-    pub policy: Option<MvepOutput>,
-    /// The pre-squash samples (or means) behind the learned views, `[batch * K]`.
-    pub view_samples: Vec<[f32; VIEW_PARAMS]>,
-    /// The stage-2 camera parameters, `[batch * K]` (fixed views: None).
-    pub view_params: Vec<Option<LookAtParams>>,
-    /// Stage-2 heatmap logits `[batch, K, H, W]` (stage 2's confidence reward).
-    pub fine_heatmaps: Tensor<4>,
-}
-
-/// Wall time of each part of an inference step, milliseconds.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct StageTimings {
-    /// Crop, normalise and render the stage-1 views.
-    pub stage1_render: f64,
-    /// MVT-1 and the stage-1 heatmap search.
-    pub mvt1: f64,
-    /// FPS and MVEP.
-    pub mvep: f64,
-    /// Zoom and render the stage-2 views.
-    pub stage2_render: f64,
-    /// MVT-2, the head, the stage-2 search.
-    pub mvt2_head: f64,
-}
-
-/// The policy's action in the world frame.
-#[derive(Debug, Clone)]
-pub struct Action {
-    /// Gripper position (m).
-    pub position: [f64; 3],
-    /// Gripper orientation, quaternion xyzw.
-    pub rotation_xyzw: [f64; 4],
-    /// Open after the move.
-    pub gripper_open: bool,
-    /// Plan ignoring collisions.
-    pub ignore_collisions: bool,
-    /// The predicted bins.
-    pub rotation_bins: [usize; 3],
-    /// The stage-1 point (world frame, m).
-    pub stage1_point: [f64; 3],
-    /// The stage-2 cameras (zoomed cube frame).
-    pub cameras: Vec<Camera>,
-    /// Their look-at parameters (None for fixed views).
-    pub view_params: Vec<Option<LookAtParams>>,
-    /// Per-stage wall time.
-    pub timings: StageTimings,
-}
-
-impl Action {
-    /// `[x y z qx qy qz qw gripper_open ignore_collisions]` (RLBench's action layout).
-    pub fn to_vector(&self) -> [f64; 9] {
-        let [x, y, z] = self.position;
-        let [qx, qy, qz, qw] = self.rotation_xyzw;
-        [
-            x,
-            y,
-            z,
-            qx,
-            qy,
-            qz,
-            qw,
-            self.gripper_open as u8 as f64,
-            self.ignore_collisions as u8 as f64,
-        ]
-    }
-}
 
 struct Batch {
     proprio: Tensor<2>,
