@@ -42,7 +42,10 @@ pub struct Tvve {
 
 impl Tvve {
     /// A freshly initialised model. `vocabulary` is the number of word ids (learned text encoder;
-    /// ignored for MiniLM).
+    /// ignored for MiniLM). burn initialises parameters lazily, on first use, from the backend's
+    /// global generator; every parameter is touched here, in module order, so that a seed set
+    /// just before fixes every weight whatever runs afterwards (otherwise two models built in a
+    /// row draw their weights interleaved with each other, in the order they are first used).
     pub fn new(config: &ModelConfig, vocabulary: usize, device: &Device) -> Self {
         let words = match config.text.encoder {
             TextEncoderKind::Learned => Some(
@@ -50,12 +53,28 @@ impl Tvve {
             ),
             TextEncoderKind::Minilm => None,
         };
-        Tvve {
+        let model = Tvve {
             mvt1: Mvt::new(config, 3, device),
             mvt2: Mvt::new(config, config.mvep.views, device),
             mvep: Mvep::new(config, device),
             head: ActionHead::new(config, device),
             words,
+        };
+        initialise_in_order(&model);
+        model
+    }
+}
+
+/// Forces the lazy initialisation of every float parameter, sequentially in module order.
+fn initialise_in_order<M: Module>(module: &M) {
+    struct Touch;
+    impl burn::module::ModuleVisitor for Touch {
+        fn visit_float<const D: usize>(
+            &mut self,
+            param: &burn::module::Param<burn::tensor::Tensor<D>>,
+        ) {
+            let _ = param.val();
         }
     }
+    module.visit(&mut Touch);
 }

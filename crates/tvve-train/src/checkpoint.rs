@@ -1,0 +1,221 @@
+//! Checkpoints: `RUN/checkpoints/stageS-step-NNNNNNNN/{model.safetensors, model.burnpack,
+//! optimizer.burnpack, state.json}` plus `RUN/checkpoints/latest` naming the newest.
+//! `model.safetensors` is the portable weights file (names = module paths); `model.burnpack`
+//! holds the same tensors with burn's parameter ids, which the optimizer state is keyed by, so
+//! a resumed run continues with its Adam/LAMB moments instead of silently restarting them. Every file is written to a
+//! temporary name and renamed into place, and `latest` is replaced last, so a crash at any
+//! point leaves the previous checkpoint intact and `latest` pointing at a complete one.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::store::{ModuleRecord, ModuleSnapshot, SafetensorsStore};
+use burn::tensor::Bytes;
+use serde::{Deserialize, Serialize};
+use tvve_model::pipeline::Tvve;
+
+use crate::TrainError;
+
+/// What, besides the weights and the optimizer, a run needs to continue exactly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainState {
+    /// Stage (1, 2 or 3).
+    pub stage: u8,
+    /// Steps completed in this stage.
+    pub step: usize,
+    /// The run's seed (every random choice is a function of seed and step).
+    pub seed: u64,
+    /// Total steps the stage was started with.
+    pub total_steps: usize,
+}
+
+/// The files of a complete checkpoint.
+pub const CHECKPOINT_FILES: [&str; 4] = [
+    "model.safetensors",
+    "model.burnpack",
+    "optimizer.burnpack",
+    "state.json",
+];
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, fsync, rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
+    let tmp = temp_path(path);
+    let io = |e: std::io::Error| TrainError::io(path, e);
+    {
+        let mut f = fs::File::create(&tmp).map_err(io)?;
+        f.write_all(bytes).map_err(io)?;
+        f.sync_all().map_err(io)?;
+    }
+    fs::rename(&tmp, path).map_err(io)
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp"))
+}
+
+/// The model's weights as safetensors bytes.
+pub fn model_bytes(model: &Tvve) -> Result<Vec<u8>, TrainError> {
+    let mut store = SafetensorsStore::from_bytes(None);
+    model
+        .save_into(&mut store)
+        .map_err(|e| TrainError::Checkpoint(format!("serialising weights: {e}")))?;
+    store
+        .get_bytes()
+        .map_err(|e| TrainError::Checkpoint(format!("serialising weights: {e}")))
+}
+
+/// Loads safetensors weights into `model`.
+pub fn load_model_bytes(model: &mut Tvve, bytes: Vec<u8>, origin: &Path) -> Result<(), TrainError> {
+    let mut store = SafetensorsStore::from_bytes(Some(bytes));
+    model
+        .load_from(&mut store)
+        .map_err(|e| TrainError::Checkpoint(format!("{}: {e}", origin.display())))?;
+    Ok(())
+}
+
+/// The model's parameters with their ids (burnpack bytes).
+pub fn model_record_bytes(model: &Tvve) -> Result<Vec<u8>, TrainError> {
+    let bytes = model
+        .clone()
+        .into_record()
+        .into_bytes()
+        .map_err(|e| TrainError::Checkpoint(format!("serialising weights: {e}")))?;
+    Ok(bytes.to_vec())
+}
+
+/// Loads a burnpack record (weights and parameter ids) into `model`.
+pub fn load_model_record(model: Tvve, bytes: Vec<u8>, origin: &Path) -> Result<Tvve, TrainError> {
+    let bad =
+        |e: burn::store::RecordError| TrainError::Checkpoint(format!("{}: {e}", origin.display()));
+    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes)).map_err(bad)?;
+    model.try_load_record(record).map_err(bad)
+}
+
+/// The folder of the checkpoint at `step`.
+pub fn step_dir(run: &Path, stage: u8, step: usize) -> PathBuf {
+    run.join("checkpoints")
+        .join(format!("stage{stage}-step-{step:08}"))
+}
+
+/// Writes a checkpoint and then points `latest` at it.
+pub fn save(
+    run: &Path,
+    model: &Tvve,
+    optimizer: &[u8],
+    state: &TrainState,
+) -> Result<PathBuf, TrainError> {
+    let dir = step_dir(run, state.stage, state.step);
+    fs::create_dir_all(&dir).map_err(|e| TrainError::io(&dir, e))?;
+    write_atomic(&dir.join("model.safetensors"), &model_bytes(model)?)?;
+    write_atomic(&dir.join("model.burnpack"), &model_record_bytes(model)?)?;
+    write_atomic(&dir.join("optimizer.burnpack"), optimizer)?;
+    let json = serde_json::to_vec_pretty(state).expect("TrainState serialises");
+    write_atomic(&dir.join("state.json"), &json)?;
+    let name = dir
+        .file_name()
+        .expect("step dir has a name")
+        .to_string_lossy()
+        .into_owned();
+    write_atomic(&run.join("checkpoints").join("latest"), name.as_bytes())?;
+    Ok(dir)
+}
+
+/// The newest complete checkpoint of a run, if any.
+pub fn latest(run: &Path) -> Result<Option<PathBuf>, TrainError> {
+    let pointer = run.join("checkpoints").join("latest");
+    if !pointer.is_file() {
+        return Ok(None);
+    }
+    let name = fs::read_to_string(&pointer).map_err(|e| TrainError::io(&pointer, e))?;
+    let dir = run.join("checkpoints").join(name.trim());
+    for file in CHECKPOINT_FILES {
+        if !dir.join(file).is_file() {
+            return Err(TrainError::Checkpoint(format!(
+                "{} names {}, which lacks {file}",
+                pointer.display(),
+                dir.display()
+            )));
+        }
+    }
+    Ok(Some(dir))
+}
+
+/// Reads `state.json` of a checkpoint folder.
+pub fn read_state(dir: &Path) -> Result<TrainState, TrainError> {
+    let path = dir.join("state.json");
+    let text = fs::read(&path).map_err(|e| TrainError::io(&path, e))?;
+    serde_json::from_slice(&text)
+        .map_err(|e| TrainError::Checkpoint(format!("{}: {e}", path.display())))
+}
+
+/// Reads a file of a checkpoint folder.
+pub fn read_file(dir: &Path, name: &str) -> Result<Vec<u8>, TrainError> {
+    let path = dir.join(name);
+    fs::read(&path).map_err(|e| TrainError::io(&path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_crash_between_write_and_rename_leaves_the_old_file() {
+        let dir = std::env::temp_dir().join(format!("tvve-atomic-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("model.safetensors");
+        write_atomic(&path, b"old complete").unwrap();
+        // Simulated crash: the temporary file is written but never renamed.
+        fs::write(temp_path(&path), b"new, half writ").unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"old complete");
+        // The next save replaces both cleanly.
+        write_atomic(&path, b"new complete").unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"new complete");
+        assert!(!temp_path(&path).exists());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn latest_ignores_a_checkpoint_folder_that_was_never_pointed_to() {
+        let run = std::env::temp_dir().join(format!("tvve-latest-{}", std::process::id()));
+        let a = step_dir(&run, 1, 10);
+        fs::create_dir_all(&a).unwrap();
+        for f in CHECKPOINT_FILES {
+            fs::write(a.join(f), b"x").unwrap();
+        }
+        write_atomic(&run.join("checkpoints/latest"), b"stage1-step-00000010").unwrap();
+        // A crash while writing step 20: its folder exists, half full, latest not yet moved.
+        let b = step_dir(&run, 1, 20);
+        fs::create_dir_all(&b).unwrap();
+        fs::write(b.join("model.safetensors"), b"partial").unwrap();
+        assert_eq!(latest(&run).unwrap(), Some(a));
+        fs::remove_dir_all(&run).unwrap();
+    }
+}
+
+/// Every float parameter's values, concatenated in module order (for exact comparisons: the
+/// safetensors bytes themselves are not canonical, their header order may vary).
+pub fn parameter_values(model: &Tvve) -> Vec<f32> {
+    struct Collect(Vec<f32>);
+    impl burn::module::ModuleVisitor for Collect {
+        fn visit_float<const D: usize>(
+            &mut self,
+            param: &burn::module::Param<burn::tensor::Tensor<D>>,
+        ) {
+            self.0.extend(
+                param
+                    .val()
+                    .try_to_vec_as::<f32>()
+                    .expect("parameters read back as f32"),
+            );
+        }
+    }
+    let mut c = Collect(Vec::new());
+    model.visit(&mut c);
+    c.0
+}

@@ -1,0 +1,19 @@
+//! Training of the TVVE model (paper "Training Strategy", Appendix B-C; the anchors note for
+//! what the official code really does).
+//!
+//! - [`dataset`]: keyframe samples of a dataset folder, task-uniform batches, augmentation;
+//! - [`schedule`]: warm-up + cosine learning rate, per-sample rate x batch;
+//! - [`train`]: the supervised stages 1 (fixed views) and 3 (MVEP frozen) with LAMB;
+//! - [`normaliser`]: the online reward normaliser stage 2 uses;
+//! - [`checkpoint`]: atomic checkpoints (safetensors weights, optimizer state, step) and resume;
+//! - [`metrics`]: the per-step JSONL log.
+
+pub mod checkpoint;
+pub mod dataset;
+mod error;
+pub mod metrics;
+pub mod normaliser;
+pub mod schedule;
+pub mod train;
+
+pub use error::TrainError;
