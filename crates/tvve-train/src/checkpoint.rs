@@ -160,6 +160,28 @@ pub fn read_file(dir: &Path, name: &str) -> Result<Vec<u8>, TrainError> {
     fs::read(&path).map_err(|e| TrainError::io(&path, e))
 }
 
+/// Every float parameter's values, concatenated in module order (for exact comparisons: the
+/// safetensors bytes themselves are not canonical, their header order may vary).
+pub fn parameter_values(model: &Tvve) -> Vec<f32> {
+    struct Collect(Vec<f32>);
+    impl burn::module::ModuleVisitor for Collect {
+        fn visit_float<const D: usize>(
+            &mut self,
+            param: &burn::module::Param<burn::tensor::Tensor<D>>,
+        ) {
+            self.0.extend(
+                param
+                    .val()
+                    .try_to_vec_as::<f32>()
+                    .expect("parameters read back as f32"),
+            );
+        }
+    }
+    let mut c = Collect(Vec::new());
+    model.visit(&mut c);
+    c.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,26 +218,4 @@ mod tests {
         assert_eq!(latest(&run).unwrap(), Some(a));
         fs::remove_dir_all(&run).unwrap();
     }
-}
-
-/// Every float parameter's values, concatenated in module order (for exact comparisons: the
-/// safetensors bytes themselves are not canonical, their header order may vary).
-pub fn parameter_values(model: &Tvve) -> Vec<f32> {
-    struct Collect(Vec<f32>);
-    impl burn::module::ModuleVisitor for Collect {
-        fn visit_float<const D: usize>(
-            &mut self,
-            param: &burn::module::Param<burn::tensor::Tensor<D>>,
-        ) {
-            self.0.extend(
-                param
-                    .val()
-                    .try_to_vec_as::<f32>()
-                    .expect("parameters read back as f32"),
-            );
-        }
-    }
-    let mut c = Collect(Vec::new());
-    model.visit(&mut c);
-    c.0
 }
