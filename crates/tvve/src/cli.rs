@@ -28,6 +28,47 @@ pub enum Command {
     /// The built-in RLBench-like simulator: tasks, demo generation, camera snapshots.
     #[command(subcommand)]
     Sim(SimCommand),
+    /// Train TVVE on RLBench-format demos: stage 1 (fixed views) or stage 3 (fine-tune with
+    /// MVEP's views, MVEP frozen). RUN receives config.toml, vocabulary.json, checkpoints and
+    /// metrics.jsonl; `--resume` continues from RUN's latest checkpoint exactly.
+    Train(TrainArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// `small`, `paper` or a TOML file (copy crates/tvve-model/configs/*.toml).
+    #[arg(long, default_value = "small")]
+    pub config: String,
+    /// Dataset folder (either RLBench layout, e.g. from `tvve sim gen`).
+    #[arg(long)]
+    pub data: std::path::PathBuf,
+    /// Run folder.
+    #[arg(long)]
+    pub out: std::path::PathBuf,
+    /// Stage: 1 (fixed views) or 3 (fine-tune, MVEP frozen). Stage 2 (PPO) is not built yet.
+    #[arg(long, default_value_t = 1)]
+    pub stage: u8,
+    /// Steps of the stage.
+    #[arg(long, default_value_t = 1000)]
+    pub steps: usize,
+    /// Samples per step.
+    #[arg(long, default_value_t = 8)]
+    pub batch: usize,
+    /// Learning rate per sample (peak = this x batch; official stage 1: 1.25e-5).
+    #[arg(long, default_value_t = 1.25e-5)]
+    pub lr: f64,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Checkpoint every N steps (and at the end).
+    #[arg(long, default_value_t = 200)]
+    pub checkpoint_every: usize,
+    /// Turn off SE(3) and rgb augmentation.
+    #[arg(long)]
+    pub no_augment: bool,
+    /// Continue from RUN's latest checkpoint.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 #[derive(Debug, Subcommand)]

@@ -5,6 +5,7 @@ mod bench_render;
 mod data;
 mod render;
 mod sim;
+mod train;
 
 use anyhow::Result;
 
@@ -14,6 +15,7 @@ use crate::cli::{BenchCommand, Cli, Command, DataCommand, SimCommand};
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render::run(&args),
+        Command::Train(args) => train::run(&args),
         Command::Bench(BenchCommand::Render(args)) => bench_render::run(&args),
         Command::Data(DataCommand::Inspect(args)) => data::inspect(&args),
         Command::Data(DataCommand::Keyframes(args)) => data::keyframes(&args),
