@@ -160,9 +160,10 @@ pub fn read_file(dir: &Path, name: &str) -> Result<Vec<u8>, TrainError> {
     fs::read(&path).map_err(|e| TrainError::io(&path, e))
 }
 
-/// Every float parameter's values, concatenated in module order (for exact comparisons: the
-/// safetensors bytes themselves are not canonical, their header order may vary).
-pub fn parameter_values(model: &Tvve) -> Vec<f32> {
+/// Every float parameter's values of a module, concatenated in module order (for exact
+/// comparisons: the safetensors bytes themselves are not canonical, their header order may
+/// vary).
+pub fn parameter_values<M: Module>(model: &M) -> Vec<f32> {
     struct Collect(Vec<f32>);
     impl burn::module::ModuleVisitor for Collect {
         fn visit_float<const D: usize>(

@@ -4,6 +4,7 @@
 //! - [`dataset`]: keyframe samples of a dataset folder, task-uniform batches, augmentation;
 //! - [`schedule`]: warm-up + cosine learning rate, per-sample rate x batch;
 //! - [`train`]: the supervised stages 1 (fixed views) and 3 (MVEP frozen) with LAMB;
+//! - [`ppo`], [`rewards`]: stage 2, PPO on MVEP in the pseudo-environment, and its rewards;
 //! - [`normaliser`]: the online reward normaliser stage 2 uses;
 //! - [`checkpoint`]: atomic checkpoints (safetensors weights, optimizer state, step) and resume;
 //! - [`metrics`]: the per-step JSONL log.
@@ -13,6 +14,8 @@ pub mod dataset;
 mod error;
 pub mod metrics;
 pub mod normaliser;
+pub mod ppo;
+pub mod rewards;
 pub mod schedule;
 pub mod train;
 

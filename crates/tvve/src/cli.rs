@@ -28,8 +28,8 @@ pub enum Command {
     /// The built-in RLBench-like simulator: tasks, demo generation, camera snapshots.
     #[command(subcommand)]
     Sim(SimCommand),
-    /// Train TVVE on RLBench-format demos: stage 1 (fixed views) or stage 3 (fine-tune with
-    /// MVEP's views, MVEP frozen). RUN receives config.toml, vocabulary.json, checkpoints and
+    /// Train TVVE on RLBench-format demos: stage 1 (fixed views), stage 2 (PPO on MVEP in the
+    /// pseudo-environment) or stage 3 (fine-tune with MVEP's views, MVEP frozen). RUN receives config.toml, vocabulary.json, checkpoints and
     /// metrics.jsonl; `--resume` continues from RUN's latest checkpoint exactly.
     Train(TrainArgs),
 }
@@ -45,18 +45,20 @@ pub struct TrainArgs {
     /// Run folder.
     #[arg(long)]
     pub out: std::path::PathBuf,
-    /// Stage: 1 (fixed views) or 3 (fine-tune, MVEP frozen). Stage 2 (PPO) is not built yet.
+    /// Stage: 1 (fixed views), 2 (PPO on MVEP from the run's latest checkpoint) or 3
+    /// (fine-tune with MVEP's views, MVEP frozen, from the run's latest checkpoint).
     #[arg(long, default_value_t = 1)]
     pub stage: u8,
-    /// Steps of the stage.
+    /// Steps of the stage (stage 2: collection rounds).
     #[arg(long, default_value_t = 1000)]
     pub steps: usize,
     /// Samples per step.
     #[arg(long, default_value_t = 8)]
     pub batch: usize,
-    /// Learning rate per sample (peak = this x batch; official stage 1: 1.25e-5).
-    #[arg(long, default_value_t = 1.25e-5)]
-    pub lr: f64,
+    /// Learning rate per sample (peak = this x batch). Default: the official 1.25e-5 for
+    /// stages 1 and 3, 2e-6 for stage 2.
+    #[arg(long)]
+    pub lr: Option<f64>,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,

@@ -31,9 +31,9 @@ fn bad_data_and_stage_are_named() {
         "--out",
         run,
         "--stage",
-        "2",
+        "5",
     ]);
-    assert!(!ok && err.contains("stage 2"), "{err}");
+    assert!(!ok && err.contains("expected 1, 2 or 3"), "{err}");
     let (ok, err) = tvve(&[
         "train",
         "--config",

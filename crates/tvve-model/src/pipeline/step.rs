@@ -141,6 +141,7 @@ impl Tvve {
             Vec<Option<LookAtParams>>,
             Vec<[f32; VIEW_PARAMS]>,
             Option<MvepOutput>,
+            Option<Tensor<3>>,
         ),
         ModelError,
     > {
@@ -164,7 +165,7 @@ impl Tvve {
                     ));
                 }
                 let cams: Vec<Camera> = cube_cameras(size)?.into_iter().take(k).collect();
-                Ok((vec![cams; b], vec![None; b * k], Vec::new(), None))
+                Ok((vec![cams; b], vec![None; b * k], Vec::new(), None, None))
             }
             ViewSource::Random => {
                 let mut cams = Vec::with_capacity(b);
@@ -175,7 +176,7 @@ impl Tvve {
                     cams.push(to_cameras(&params)?);
                     all.extend(params.into_iter().map(Some));
                 }
-                Ok((cams, all, Vec::new(), None))
+                Ok((cams, all, Vec::new(), None, None))
             }
             ViewSource::Learned => {
                 let n = config.mvep.points;
@@ -191,7 +192,7 @@ impl Tvve {
                     ),
                     &self.device(),
                 );
-                let policy = self.mvep.forward(points);
+                let policy = self.mvep.forward(points.clone());
                 let u = if options.sample_views {
                     policy.sample(&mut SeededRng::new(mix(options.seed, 5, 0)))
                 } else {
@@ -207,6 +208,7 @@ impl Tvve {
                     params.into_iter().map(Some).collect(),
                     u,
                     Some(policy),
+                    Some(points),
                 ))
             }
         }
@@ -261,7 +263,7 @@ impl Tvve {
             .zip(&zooms)
             .map(|((p, _), z)| z.apply_cloud(&p.cloud))
             .collect();
-        let (cams2, view_params, view_samples, policy) =
+        let (cams2, view_params, view_samples, policy, mvep_input) =
             self.stage2_views(config, &zoomed, options)?;
         let prep2 = prep1
             .par_iter()
@@ -344,6 +346,7 @@ impl Tvve {
             routing,
             policy,
             view_samples,
+            mvep_input,
             view_params,
             fine_heatmaps,
         })
@@ -378,7 +381,7 @@ impl Tvve {
         let t = Instant::now();
         let zoom = Similarity::zoom(p1, config.zoom)?;
         let zoomed = zoom.apply_cloud(&prep1.cloud);
-        let (mut cams2, view_params, _, _) =
+        let (mut cams2, view_params, _, _, _) =
             self.stage2_views(config, std::slice::from_ref(&zoomed), options)?;
         let cams2 = cams2.pop().expect("one sample");
         timings.mvep = ms(t);

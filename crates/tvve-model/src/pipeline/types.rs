@@ -124,6 +124,9 @@ pub struct StepOutput {
     pub policy: Option<MvepOutput>,
     /// The pre-squash samples (or means) behind the learned views, `[batch * K]`.
     pub view_samples: Vec<[f32; VIEW_PARAMS]>,
+    /// MVEP's input points `[batch, N, 6]` (learned views only), so that PPO can re-evaluate
+    /// the policy on exactly what it saw.
+    pub mvep_input: Option<Tensor<3>>,
     /// The stage-2 camera parameters, `[batch * K]` (fixed views: None).
     pub view_params: Vec<Option<LookAtParams>>,
     /// Stage-2 heatmap logits `[batch, K, H, W]` (stage 2's confidence reward).

@@ -1,5 +1,5 @@
-//! `tvve train`: loads the dataset, writes the run's config and vocabulary, and runs a
-//! supervised stage with a progress bar (ETA and current losses).
+//! `tvve train`: loads the dataset, writes the run's config and vocabulary, and runs a stage
+//! (1 and 3 supervised, 2 PPO) with a progress bar (ETA and current losses or rewards).
 
 use std::time::Duration;
 
@@ -10,6 +10,7 @@ use tvve_model::ModelConfig;
 use tvve_model::pipeline::Tvve;
 use tvve_train::checkpoint;
 use tvve_train::dataset::Dataset;
+use tvve_train::ppo::{PpoOptions, train_ppo};
 use tvve_train::train::{Stage, TrainOptions, train_supervised};
 
 use crate::cli::TrainArgs;
@@ -18,61 +19,25 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let stage = match args.stage {
         1 => Stage::FixedViews,
         3 => Stage::FineTune,
-        2 => bail!("--stage 2 (PPO on MVEP in the pseudo-environment) is not built yet"),
-        s => bail!("--stage {s}: expected 1 or 3"),
+        2 => return run_ppo(args),
+        s => bail!("--stage {s}: expected 1, 2 or 3"),
     };
-    let config = ModelConfig::resolve(&args.config)?;
-    eprintln!("loading {} ...", args.data.display());
-    let data = Dataset::load(&args.data)?;
-    data.check(&config)?;
-    eprintln!(
-        "{} samples, {} tasks ({}), {} words",
-        data.samples.len(),
-        data.tasks.len(),
-        data.tasks.join(", "),
-        data.vocabulary.len()
-    );
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    std::fs::write(args.out.join("config.toml"), config.to_toml())?;
-    std::fs::write(
-        args.out.join("vocabulary.json"),
-        serde_json::to_string_pretty(&data.vocabulary)?,
-    )?;
-    std::fs::write(
-        args.out.join("tasks.json"),
-        serde_json::to_string_pretty(&data.tasks)?,
-    )?;
-
+    let (config, data) = load(args)?;
     let device = Device::flex().autodiff();
     device.seed(args.seed);
     let mut model = Tvve::new(&config, data.vocabulary.len(), &device);
     if stage == Stage::FineTune && !args.resume {
-        // Stage 3 starts from the run's latest checkpoint (stage 1 or 2).
-        let dir = checkpoint::latest(&args.out)?
-            .with_context(|| format!("stage 3 needs a checkpoint in {}", args.out.display()))?;
-        model = checkpoint::load_model_record(
-            model,
-            checkpoint::read_file(&dir, "model.burnpack")?,
-            &dir,
-        )?;
+        model = from_latest(&args.out, model, "stage 3")?;
     }
     let options = TrainOptions {
         stage,
-        lr_per_sample: args.lr,
+        lr_per_sample: args.lr.unwrap_or(1.25e-5),
         seed: args.seed,
         checkpoint_every: args.checkpoint_every,
         augment: !args.no_augment,
         ..TrainOptions::stage1(args.steps, args.batch)
     };
-    let bar = ProgressBar::new(args.steps as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}",
-        )
-        .expect("valid template"),
-    );
-    bar.enable_steady_tick(Duration::from_millis(500));
+    let bar = bar(args.steps);
     let (_, last) = train_supervised(
         &args.out,
         &config,
@@ -98,5 +63,87 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     bar.finish();
     eprintln!("checkpoint: {}", last.display());
     eprintln!("metrics: {}", args.out.join("metrics.jsonl").display());
+    Ok(())
+}
+
+/// Loads the config and data and writes the run's config, vocabulary and task list.
+fn load(args: &TrainArgs) -> Result<(ModelConfig, Dataset)> {
+    let config = ModelConfig::resolve(&args.config)?;
+    eprintln!("loading {} ...", args.data.display());
+    let data = Dataset::load(&args.data)?;
+    data.check(&config)?;
+    eprintln!(
+        "{} samples, {} tasks ({}), {} words",
+        data.samples.len(),
+        data.tasks.len(),
+        data.tasks.join(", "),
+        data.vocabulary.len()
+    );
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::write(args.out.join("config.toml"), config.to_toml())?;
+    std::fs::write(
+        args.out.join("vocabulary.json"),
+        serde_json::to_string_pretty(&data.vocabulary)?,
+    )?;
+    std::fs::write(
+        args.out.join("tasks.json"),
+        serde_json::to_string_pretty(&data.tasks)?,
+    )?;
+    Ok((config, data))
+}
+
+/// `model` with the weights of the run's latest checkpoint (stages 2 and 3 start from it).
+fn from_latest(run: &std::path::Path, model: Tvve, what: &str) -> Result<Tvve> {
+    let dir = checkpoint::latest(run)?
+        .with_context(|| format!("{what} needs a checkpoint in {}", run.display()))?;
+    eprintln!("starting from {}", dir.display());
+    Ok(checkpoint::load_model_record(
+        model,
+        checkpoint::read_file(&dir, "model.burnpack")?,
+        &dir,
+    )?)
+}
+
+fn bar(total: usize) -> ProgressBar {
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar.enable_steady_tick(Duration::from_millis(500));
+    bar
+}
+
+/// Stage 2: PPO on MVEP from the run's latest (stage-1) checkpoint.
+fn run_ppo(args: &TrainArgs) -> Result<()> {
+    let (config, data) = load(args)?;
+    let device = Device::flex().autodiff();
+    device.seed(args.seed);
+    let model = from_latest(
+        &args.out,
+        Tvve::new(&config, data.vocabulary.len(), &device),
+        "stage 2",
+    )?;
+    let official = PpoOptions::official(args.steps, args.batch);
+    let options = PpoOptions {
+        lr_per_sample: args.lr.unwrap_or(official.lr_per_sample),
+        seed: args.seed,
+        checkpoint_every: args.checkpoint_every,
+        augment: !args.no_augment,
+        ..official
+    };
+    let progress = bar(args.steps);
+    let (_, last) = train_ppo(&args.out, &config, &data, model, &options, |r| {
+        progress.set_position(r.done as u64);
+        progress.set_message(format!(
+            "reward {:.3} (fine gap {:.3}, diversity {:.3}) ppo {:.3}",
+            r.reward, r.raw_means[0], r.raw_means[5], r.loss
+        ));
+    })?;
+    progress.finish();
+    eprintln!("checkpoint: {}", last.display());
     Ok(())
 }
