@@ -307,6 +307,24 @@ pub enum BenchCommand {
     /// One full TVVE inference step (renders, both MVTs, MVEP, head) for the `small` and
     /// `paper` presets: median latency, per-stage breakdown, parameters, estimated MACs.
     Model(BenchModelArgs),
+    /// Stage-1 training throughput (forward + backward + LAMB step) in samples per second.
+    Train(BenchTrainArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct BenchTrainArgs {
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Preset or TOML file.
+    #[arg(long, default_value = "small")]
+    pub config: String,
+    /// Steps (the first is a warm-up, not timed).
+    #[arg(long, default_value_t = 6)]
+    pub steps: usize,
+    /// Samples per step.
+    #[arg(long, default_value_t = 8)]
+    pub batch: usize,
 }
 
 #[derive(Debug, Args)]

@@ -2,6 +2,7 @@
 
 mod bench_model;
 mod bench_render;
+mod bench_train;
 mod data;
 mod render;
 mod sim;
@@ -27,5 +28,6 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Sim(SimCommand::Show(args)) => sim::show(&args),
         Command::Bench(BenchCommand::Sim(args)) => sim::bench(&args),
         Command::Bench(BenchCommand::Model(args)) => bench_model::run(&args),
+        Command::Bench(BenchCommand::Train(args)) => bench_train::run(&args),
     }
 }
