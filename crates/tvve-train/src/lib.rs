@@ -7,13 +7,14 @@
 //! - [`ppo`], [`rewards`]: stage 2, PPO on MVEP in the pseudo-environment, and its rewards;
 //! - [`normaliser`]: the online reward normaliser stage 2 uses;
 //! - [`checkpoint`]: atomic checkpoints (safetensors weights, optimizer state, step) and resume;
-//! - [`metrics`]: the per-step JSONL log.
+//! - [`metrics`]: the per-step JSONL log; [`plots`]: its PNG plots.
 
 pub mod checkpoint;
 pub mod dataset;
 mod error;
 pub mod metrics;
 pub mod normaliser;
+pub mod plots;
 pub mod ppo;
 pub mod rewards;
 pub mod schedule;

@@ -32,6 +32,15 @@ pub enum Command {
     /// pseudo-environment) or stage 3 (fine-tune with MVEP's views, MVEP frozen). RUN receives config.toml, vocabulary.json, checkpoints and
     /// metrics.jsonl; `--resume` continues from RUN's latest checkpoint exactly.
     Train(TrainArgs),
+    /// Draw a run's PNG plots from its metrics.jsonl: losses.png, rewards.png (stage 2) and
+    /// routing.png (task x expert usage). `tvve train` draws them at the end too.
+    Plot(PlotArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// The run folder (holds metrics.jsonl).
+    pub run: std::path::PathBuf,
 }
 
 #[derive(Debug, Args)]

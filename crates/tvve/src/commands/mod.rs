@@ -17,6 +17,7 @@ pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render::run(&args),
         Command::Train(args) => train::run(&args),
+        Command::Plot(args) => train::plot(&args.run),
         Command::Bench(BenchCommand::Render(args)) => bench_render::run(&args),
         Command::Data(DataCommand::Inspect(args)) => data::inspect(&args),
         Command::Data(DataCommand::Keyframes(args)) => data::keyframes(&args),

@@ -63,6 +63,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     bar.finish();
     eprintln!("checkpoint: {}", last.display());
     eprintln!("metrics: {}", args.out.join("metrics.jsonl").display());
+    plot(&args.out)
+}
+
+/// Draws the run's plots and names them.
+pub fn plot(run: &std::path::Path) -> Result<()> {
+    for p in tvve_train::plots::plot_run(run)? {
+        eprintln!("plot: {}", p.display());
+    }
     Ok(())
 }
 
@@ -145,5 +153,5 @@ fn run_ppo(args: &TrainArgs) -> Result<()> {
     })?;
     progress.finish();
     eprintln!("checkpoint: {}", last.display());
-    Ok(())
+    plot(&args.out)
 }
