@@ -43,7 +43,7 @@ pub struct PlotArgs {
     pub run: std::path::PathBuf,
 }
 
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct TrainArgs {
     /// `small`, `paper` or a TOML file (copy crates/tvve-model/configs/*.toml).
     #[arg(long, default_value = "small")]
@@ -54,10 +54,11 @@ pub struct TrainArgs {
     /// Run folder.
     #[arg(long)]
     pub out: std::path::PathBuf,
-    /// Stage: 1 (fixed views), 2 (PPO on MVEP from the run's latest checkpoint) or 3
-    /// (fine-tune with MVEP's views, MVEP frozen, from the run's latest checkpoint).
-    #[arg(long, default_value_t = 1)]
-    pub stage: u8,
+    /// Stage: 1 (fixed views), 2 (PPO on MVEP from the run's latest checkpoint), 3 (fine-tune
+    /// with MVEP's views, MVEP frozen, from the run's latest checkpoint), or `all` (1, 2, 3 in
+    /// turn, each for --steps steps; stage 2 counts rounds).
+    #[arg(long, default_value = "1")]
+    pub stage: String,
     /// Steps of the stage (stage 2: collection rounds).
     #[arg(long, default_value_t = 1000)]
     pub steps: usize,

@@ -33,7 +33,7 @@ fn bad_data_and_stage_are_named() {
         "--stage",
         "5",
     ]);
-    assert!(!ok && err.contains("expected 1, 2 or 3"), "{err}");
+    assert!(!ok && err.contains("expected 1, 2, 3 or all"), "{err}");
     let (ok, err) = tvve(&[
         "train",
         "--config",

@@ -16,12 +16,24 @@ use tvve_train::train::{Stage, TrainOptions, train_supervised};
 use crate::cli::TrainArgs;
 
 pub fn run(args: &TrainArgs) -> Result<()> {
-    let stage = match args.stage {
-        1 => Stage::FixedViews,
-        3 => Stage::FineTune,
-        2 => return run_ppo(args),
-        s => bail!("--stage {s}: expected 1, 2 or 3"),
-    };
+    match args.stage.as_str() {
+        "1" => run_supervised(args, Stage::FixedViews),
+        "2" => run_ppo(args),
+        "3" => run_supervised(args, Stage::FineTune),
+        "all" => {
+            run_supervised(args, Stage::FixedViews)?;
+            let next = TrainArgs {
+                resume: false,
+                ..args.clone()
+            };
+            run_ppo(&next)?;
+            run_supervised(&next, Stage::FineTune)
+        }
+        s => bail!("--stage {s}: expected 1, 2, 3 or all"),
+    }
+}
+
+fn run_supervised(args: &TrainArgs, stage: Stage) -> Result<()> {
     let (config, data) = load(args)?;
     let device = Device::flex().autodiff();
     device.seed(args.seed);
@@ -127,6 +139,12 @@ fn bar(total: usize) -> ProgressBar {
 
 /// Stage 2: PPO on MVEP from the run's latest (stage-1) checkpoint.
 fn run_ppo(args: &TrainArgs) -> Result<()> {
+    if args.resume {
+        bail!(
+            "--stage 2 cannot --resume: its replay buffer and reward statistics are not \
+             checkpointed; rerun stage 2 from the stage-1 checkpoint"
+        );
+    }
     let (config, data) = load(args)?;
     let device = Device::flex().autodiff();
     device.seed(args.seed);
