@@ -1,69 +1,12 @@
 //! Stage-1 training on generated samples: the loss falls, and an interrupted run resumed from
 //! its checkpoint ends with exactly the weights of an uninterrupted one.
 
-use burn::tensor::Device;
-use tvve_data::{TargetAction, TrainingSample};
-use tvve_model::ModelConfig;
-use tvve_model::pipeline::Tvve;
+mod common;
+
+use common::{dataset, fresh, tiny};
 use tvve_train::checkpoint::parameter_values;
 use tvve_train::dataset::Dataset;
 use tvve_train::train::{TrainOptions, train_supervised};
-
-/// A model small enough for CI: 32^2 views, width 32, 2 layers.
-fn tiny() -> ModelConfig {
-    let mut c = ModelConfig::small();
-    c.name = "tiny".into();
-    c.image_size = 32;
-    c.search_grid = 32;
-    c.patch_channels = 8;
-    c.width = 32;
-    c.depth = 2;
-    c.heads = 2;
-    c.feature_channels = 16;
-    c.moe.experts = 4;
-    c.moe.gates = 2;
-    c.mvep.points = 64;
-    c.mvep.hidden = 32;
-    c.head.width = 16;
-    c.head.layers = 1;
-    c.head.heads = 2;
-    c.text.embedding_dim = 16;
-    c.validate().unwrap();
-    c
-}
-
-fn dataset() -> Dataset {
-    let tasks = ["open_drawer", "pick_and_lift"];
-    let samples = (0..6)
-        .map(|i| TrainingSample {
-            task: tasks[i % 2].into(),
-            variation: 0,
-            instructions: vec![format!("{} number {i}", tasks[i % 2].replace('_', " "))],
-            frame: 0,
-            keyframe: 1,
-            cloud: tvve_render::scene::tabletop_cloud(i as u64, 32).unwrap(),
-            proprio: [1.0, 0.04, 0.04],
-            action: TargetAction {
-                position: [0.05 * i as f64, -0.1 + 0.05 * i as f64, 0.8],
-                quaternion: [0.0, 1.0, 0.0, 0.0],
-                gripper_open: i % 2 == 0,
-                ignore_collisions: false,
-            },
-        })
-        .collect();
-    Dataset::from_samples(samples).unwrap()
-}
-
-/// burn's seed may be global to the backend, and tests run on parallel threads: seeding and
-/// initialising under one lock keeps every fresh model identical.
-static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn fresh(config: &ModelConfig, data: &Dataset) -> Tvve {
-    let _guard = INIT.lock().unwrap_or_else(|e| e.into_inner());
-    let device = Device::flex().autodiff();
-    device.seed(42);
-    Tvve::new(config, data.vocabulary.len(), &device)
-}
 
 fn temp_run(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("tvve-train-{name}-{}", std::process::id()));
