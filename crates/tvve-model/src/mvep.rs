@@ -19,8 +19,8 @@ use burn::tensor::activation::{gelu, relu, sigmoid, softmax, tanh};
 use burn::tensor::{Device, Tensor, TensorData};
 use tvve_geom::{LookAtParams, SeededRng};
 
+use crate::ModelConfig;
 use crate::layers::{standard_normal, to_vec};
-use crate::{ModelConfig, ModelError};
 
 /// Parameters per view: theta, phi, r, theta_up, phi_up.
 pub const VIEW_PARAMS: usize = 5;
@@ -89,7 +89,7 @@ impl Mvep {
 
     /// Distribution and value for `points: [batch, N, 6]`.
     pub fn forward(&self, points: Tensor<3>) -> MvepOutput {
-        let [b, n, _] = points.dims();
+        let [b, _, _] = points.dims();
         let f = self.point_out.forward(relu(self.point_in.forward(points))); // [b, n, 128]
         // GroupNorm over (points, channels of a group), channels second as burn expects.
         let f = self.point_norm.forward(f.swap_dims(1, 2)).swap_dims(1, 2);
@@ -116,7 +116,6 @@ impl Mvep {
             .critic_out
             .forward(relu(self.critic_hidden.forward(g)))
             .reshape([b]);
-        let _ = n;
         MvepOutput {
             mean,
             log_std,
@@ -239,12 +238,4 @@ pub fn ppo_loss(
     let policy = unclipped.min_pair(clipped).mean().neg();
     let value_loss = (value - returns.detach()).powi_scalar(2).mean();
     policy + value_loss.mul_scalar(value_coef) - entropy.mean().mul_scalar(entropy_coef)
-}
-
-/// Checks that an input cloud for MVEP is `[N, 6]` with N > 0.
-pub fn check_points(points: &[[f32; POINT_FEATURES]]) -> Result<(), ModelError> {
-    if points.is_empty() {
-        return Err(ModelError::input("mvep points", "empty point set"));
-    }
-    Ok(())
 }

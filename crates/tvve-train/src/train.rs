@@ -231,8 +231,3 @@ pub fn train_supervised(
     };
     Ok((model, last))
 }
-
-/// Parameters of a model, for reports.
-pub fn parameter_count(model: &Tvve) -> usize {
-    model.num_params()
-}

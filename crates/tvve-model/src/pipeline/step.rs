@@ -40,10 +40,6 @@ struct Batch {
 impl Tvve {
     /// The device the parameters live on.
     pub fn device(&self) -> Device {
-        self.mvep_device()
-    }
-
-    fn mvep_device(&self) -> Device {
         use burn::module::Module;
         self.devices()
             .into_iter()
