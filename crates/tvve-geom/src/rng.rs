@@ -24,6 +24,17 @@ impl SeededRng {
         }
     }
 
+    /// A seed for one purpose of one item under `seed` (e.g. the zoom noise of batch slot 3 at
+    /// step 17), so that independent random choices never share a stream and each can be
+    /// recomputed alone, as a resumed run must.
+    pub fn derive_seed(seed: u64, a: u64, b: u64) -> u64 {
+        let mut x =
+            seed ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_mul(0xD1B5_4A32_D192_ED03);
+        x ^= x >> 29;
+        x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x ^ (x >> 32)
+    }
+
     /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         let s = &mut self.s;

@@ -211,9 +211,5 @@ impl Dataset {
 
 /// A seed for (seed, step, slot).
 pub fn mix(seed: u64, step: u64, slot: u64) -> u64 {
-    let mut x =
-        seed ^ step.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ slot.wrapping_mul(0xD1B5_4A32_D192_ED03);
-    x ^= x >> 29;
-    x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    x ^ (x >> 32)
+    SeededRng::derive_seed(seed, step, slot)
 }

@@ -479,11 +479,7 @@ fn points_tensor(points: &[CubePoint], device: &Device) -> Tensor<2> {
 
 /// A per-purpose, per-sample seed.
 fn mix(seed: u64, purpose: u64, index: usize) -> u64 {
-    let mut x = seed
-        ^ purpose.wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (index as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
-    x ^= x >> 31;
-    x.wrapping_mul(0xBF58_476D_1CE4_E5B9)
+    SeededRng::derive_seed(seed, purpose, index as u64)
 }
 
 fn ms(t: Instant) -> f64 {
