@@ -7,7 +7,8 @@
 //! - [`ppo`], [`rewards`]: stage 2, PPO on MVEP in the pseudo-environment, and its rewards;
 //! - [`normaliser`]: the online reward normaliser stage 2 uses;
 //! - [`checkpoint`]: atomic checkpoints (safetensors weights, optimizer state, step) and resume;
-//! - [`metrics`]: the per-step JSONL log; [`plots`]: its PNG plots.
+//! - [`metrics`]: the per-step JSONL log; [`plots`]: its PNG plots;
+//! - [`run`]: a trained run folder loaded as a policy (eval, serve, viz).
 
 pub mod checkpoint;
 pub mod dataset;
@@ -17,6 +18,7 @@ pub mod normaliser;
 pub mod plots;
 pub mod ppo;
 pub mod rewards;
+pub mod run;
 pub mod schedule;
 pub mod train;
 

@@ -1,0 +1,143 @@
+//! A trained run folder as a policy loads it (`tvve eval`, `tvve serve`, `tvve viz`): the
+//! `config.toml`, `vocabulary.json` and `tasks.json` that `tvve train` writes, and the weights of
+//! the latest checkpoint; plus the conversion of a live observation (fused world cloud, gripper
+//! state, instruction, task) into the model's inputs exactly as training built them.
+
+use std::path::{Path, PathBuf};
+
+use burn::tensor::Device;
+use tvve_geom::{PointCloud, World};
+use tvve_model::ModelConfig;
+use tvve_model::pipeline::{Action, Language, Observation, StepOptions, Tvve};
+use tvve_model::text::Vocabulary;
+
+use crate::{TrainError, checkpoint};
+
+/// A run ready to act.
+pub struct TrainedRun {
+    /// The run folder.
+    pub dir: PathBuf,
+    /// The model config it was trained with.
+    pub config: ModelConfig,
+    /// The word vocabulary of its training instructions.
+    pub vocabulary: Vocabulary,
+    /// Task names; a task's index is its position here.
+    pub tasks: Vec<String>,
+    /// The checkpoint folder the weights came from.
+    pub checkpoint: PathBuf,
+    /// The model (on an inference device, no autodiff).
+    pub model: Tvve,
+}
+
+impl TrainedRun {
+    /// Loads `dir`'s config, vocabulary, tasks and latest checkpoint on `device`.
+    pub fn load(dir: &Path, device: &Device) -> Result<Self, TrainError> {
+        let missing = |what: &str| TrainError::Data {
+            path: dir.join(what).display().to_string(),
+            message: "missing: is this a run folder written by `tvve train`?".into(),
+        };
+        if !dir.is_dir() {
+            return Err(TrainError::Data {
+                path: dir.display().to_string(),
+                message: "not a folder".into(),
+            });
+        }
+        let config_path = dir.join("config.toml");
+        if !config_path.is_file() {
+            return Err(missing("config.toml"));
+        }
+        let config = ModelConfig::from_toml_file(&config_path)?;
+        let vocabulary: Vocabulary = read_json(&dir.join("vocabulary.json"))?;
+        let tasks: Vec<String> = read_json(&dir.join("tasks.json"))?;
+        let checkpoint = checkpoint::latest(dir)?.ok_or_else(|| missing("checkpoints/latest"))?;
+        let model = Tvve::new(&config, vocabulary.len(), device);
+        let model = checkpoint::load_model_record(
+            model,
+            checkpoint::read_file(&checkpoint, "model.burnpack")?,
+            &checkpoint,
+        )?;
+        Ok(TrainedRun {
+            dir: dir.to_path_buf(),
+            config,
+            vocabulary,
+            tasks,
+            checkpoint,
+            model,
+        })
+    }
+
+    /// The index of task `name`, or an error listing the run's tasks.
+    pub fn task_index(&self, name: &str) -> Result<usize, TrainError> {
+        self.tasks
+            .iter()
+            .position(|t| t == name)
+            .ok_or_else(|| TrainError::Option {
+                option: "task".into(),
+                message: format!(
+                    "`{name}` is not a task of run {} (it has {})",
+                    self.dir.display(),
+                    self.tasks.join(", ")
+                ),
+            })
+    }
+
+    /// The model's inputs for a fused world cloud (cropping is the pipeline's), the gripper state
+    /// and an instruction of task `task`.
+    pub fn observation(
+        &self,
+        cloud: PointCloud<World>,
+        gripper: GripperState,
+        instruction: &str,
+        task: usize,
+    ) -> Observation {
+        let e = self
+            .vocabulary
+            .encode(instruction, self.config.text.max_tokens);
+        Observation {
+            cloud,
+            proprio: gripper.proprio().to_vec(),
+            language: Language::Tokens {
+                ids: e.ids,
+                pad: e.pad,
+            },
+            task,
+        }
+    }
+
+    /// One greedy step of the policy.
+    pub fn act(
+        &self,
+        observation: &Observation,
+        options: &StepOptions,
+    ) -> Result<Action, TrainError> {
+        Ok(self.model.act(&self.config, observation, options)?)
+    }
+}
+
+/// The gripper's state as the proprioception of ARP / TAVP sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GripperState {
+    /// Whether the gripper is open.
+    pub open: bool,
+    /// The two finger joint positions (m); Panda: 0.04 each when fully open.
+    pub fingers: [f64; 2],
+}
+
+impl GripperState {
+    /// `[gripper_open, finger 0, finger 1]`, the layout of [`tvve_data::TrainingSample::proprio`].
+    pub fn proprio(&self) -> [f32; 3] {
+        [
+            self.open as u8 as f32,
+            self.fingers[0] as f32,
+            self.fingers[1] as f32,
+        ]
+    }
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, TrainError> {
+    let bytes = std::fs::read(path).map_err(|e| TrainError::io(path, e))?;
+    serde_json::from_slice(&bytes).map_err(|e| TrainError::Data {
+        path: path.display().to_string(),
+        message: format!("not valid JSON for this file: {e}"),
+    })
+}
