@@ -10,7 +10,7 @@ use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 use rayon::prelude::*;
 use tvve_geom::rotation::bins_to_quat;
 use tvve_geom::{
-    Camera, Cube, CubePoint, LookAtParams, Projection, SeededRng, Similarity, cube_cameras,
+    Camera, Cube, CubePoint, LookAtParams, Pose, Projection, SeededRng, Similarity, cube_cameras,
 };
 use tvve_render::{RenderOptions, most_likely_point};
 
@@ -412,6 +412,18 @@ impl Tvve {
         let to_world = to_cube.inverse();
         let position = to_world.apply(zoom.inverse().apply(p2)).xyz;
         let rotation = bins_to_quat([bins[0], bins[1], bins[2]])?;
+        let cameras_world = cams2
+            .iter()
+            .map(|c| {
+                let pose = c.camera_to_world();
+                let eye = CubePoint::new(pose.translation.into());
+                let eye = to_world.apply(zoom.inverse().apply(eye)).xyz;
+                Pose {
+                    rotation: pose.rotation,
+                    translation: eye.into(),
+                }
+            })
+            .collect();
         Ok(Action {
             position,
             rotation_xyzw: rotation.to_xyzw(),
@@ -421,6 +433,7 @@ impl Tvve {
             stage1_point: to_world.apply(p1).xyz,
             cameras: cams2,
             view_params,
+            cameras_world,
             timings,
         })
     }

@@ -3,7 +3,7 @@
 
 use burn::tensor::Tensor;
 use serde::Serialize;
-use tvve_geom::{Camera, LookAtParams, SceneBounds};
+use tvve_geom::{Camera, LookAtParams, Pose, SceneBounds};
 
 use crate::layers::to_vec;
 use crate::mvep::{MvepOutput, VIEW_PARAMS};
@@ -167,6 +167,9 @@ pub struct Action {
     pub cameras: Vec<Camera>,
     /// Their look-at parameters (None for fixed views).
     pub view_params: Vec<Option<LookAtParams>>,
+    /// The same cameras' poses in the world frame (camera-to-world, metres; the zoom and cube
+    /// placement only scale and translate, so the rotation is the cube frame's).
+    pub cameras_world: Vec<Pose>,
     /// Per-stage wall time.
     pub timings: StageTimings,
 }
