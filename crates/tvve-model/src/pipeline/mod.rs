@@ -11,7 +11,7 @@ mod step;
 mod types;
 
 pub use inputs::{ActionTarget, Language, Observation, Prepared, prepare_stage1, prepare_stage2};
-pub use types::{Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource};
+pub use types::{ActTrace, Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource};
 
 use burn::module::Module;
 use burn::nn::{Embedding, EmbeddingConfig};

@@ -19,7 +19,7 @@ use super::inputs::{
     ActionTarget, Language, Observation, Prepared, mvep_points, prepare_stage1_batch,
     prepare_stage2,
 };
-use super::types::{Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource};
+use super::types::{ActTrace, Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource};
 use crate::head::Teacher;
 use crate::layers::{int_tensor, to_vec};
 use crate::losses::{
@@ -355,6 +355,17 @@ impl Tvve {
         observation: &Observation,
         options: &StepOptions,
     ) -> Result<Action, ModelError> {
+        Ok(self.act_traced(config, observation, options)?.0)
+    }
+
+    /// [`Tvve::act`] with what the policy saw: both stages' rendered views and heatmaps (for
+    /// figures and debugging; they are computed anyway, so this costs nothing extra).
+    pub fn act_traced(
+        &self,
+        config: &ModelConfig,
+        observation: &Observation,
+        options: &StepOptions,
+    ) -> Result<(Action, ActTrace), ModelError> {
         let mut timings = StageTimings::default();
         let device = self.device();
         let size = config.image_size;
@@ -371,7 +382,7 @@ impl Tvve {
 
         let t = Instant::now();
         let out1 = self.mvt1.forward(self.mvt_input(&batch, &[&prep1]));
-        let p1 = search(out1.heatmaps, &cams1, config.search_grid)?;
+        let (p1, heatmaps1) = search(out1.heatmaps, &cams1, config.search_grid)?;
         timings.mvt1 = ms(t);
 
         let t = Instant::now();
@@ -392,7 +403,7 @@ impl Tvve {
         let hm2 = self
             .head
             .stage2_heatmaps(&self.mvt2, features.clone(), stage1_point.clone());
-        let p2 = search(hm2, &cams2, config.search_grid)?;
+        let (p2, heatmaps2) = search(hm2, &cams2, config.search_grid)?;
         let centre_px = size as f64 / 2.0;
         let pixels: Vec<(f64, f64)> = cams2
             .iter()
@@ -424,7 +435,14 @@ impl Tvve {
                 }
             })
             .collect();
-        Ok(Action {
+        let trace = ActTrace {
+            stage1_cameras: cams1,
+            stage1_images: prep1.images,
+            stage1_heatmaps: heatmaps1,
+            stage2_images: prep2.images,
+            stage2_heatmaps: heatmaps2,
+        };
+        let action = Action {
             position,
             rotation_xyzw: rotation.to_xyzw(),
             gripper_open: grip,
@@ -435,17 +453,24 @@ impl Tvve {
             view_params,
             cameras_world,
             timings,
-        })
+        };
+        Ok((action, trace))
     }
 }
 
-/// The most likely point of one sample's heatmap logits `[1, V, H, W]`.
-fn search(logits: Tensor<4>, cameras: &[Camera], grid: usize) -> Result<CubePoint, ModelError> {
+/// The most likely point of one sample's heatmap logits `[1, V, H, W]`, and the per-view
+/// probabilities it was found in.
+fn search(
+    logits: Tensor<4>,
+    cameras: &[Camera],
+    grid: usize,
+) -> Result<(CubePoint, Vec<Vec<f32>>), ModelError> {
     let [_, v, h, w] = logits.dims();
     let probs = to_vec(softmax(logits.reshape([v, h * w]), 1));
     let maps: Vec<&[f32]> = probs.chunks(h * w).collect();
     let best = most_likely_point(&maps, cameras, grid)?;
-    Ok(CubePoint::new([best.point.x, best.point.y, best.point.z]))
+    let point = CubePoint::new([best.point.x, best.point.y, best.point.z]);
+    Ok((point, maps.into_iter().map(<[f32]>::to_vec).collect()))
 }
 
 fn images_tensor(prepared: &[&Prepared], device: &Device) -> Tensor<5> {

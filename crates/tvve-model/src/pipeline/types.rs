@@ -4,6 +4,7 @@
 use burn::tensor::Tensor;
 use serde::Serialize;
 use tvve_geom::{Camera, LookAtParams, Pose, SceneBounds};
+use tvve_render::FeatureImages;
 
 use crate::layers::to_vec;
 use crate::mvep::{MvepOutput, VIEW_PARAMS};
@@ -131,6 +132,23 @@ pub struct StepOutput {
     pub view_params: Vec<Option<LookAtParams>>,
     /// Stage-2 heatmap logits `[batch, K, H, W]` (stage 2's confidence reward).
     pub fine_heatmaps: Tensor<4>,
+}
+
+/// What one inference step saw: the rendered views and the heatmap probabilities of both
+/// stages (row-major `size x size` per view; stage-1 cameras in the cube frame, stage-2 ones
+/// are [`Action::cameras`]).
+#[derive(Debug, Clone)]
+pub struct ActTrace {
+    /// The three fixed cube cameras.
+    pub stage1_cameras: Vec<Camera>,
+    /// Stage-1 views.
+    pub stage1_images: FeatureImages,
+    /// MVT-1's heatmaps (probabilities, one map per view).
+    pub stage1_heatmaps: Vec<Vec<f32>>,
+    /// Stage-2 views (fixed, random or MVEP's).
+    pub stage2_images: FeatureImages,
+    /// The stage-2 heatmaps.
+    pub stage2_heatmaps: Vec<Vec<f32>>,
 }
 
 /// Wall time of each part of an inference step, milliseconds.
