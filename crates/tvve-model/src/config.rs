@@ -149,6 +149,29 @@ pub struct TextConfig {
 }
 
 impl ModelConfig {
+    /// A model for tests and smoke runs (seconds per step in an unoptimised build): the
+    /// `small` architecture at 32^2 views, width 32, 2 layers, 4 experts.
+    pub fn tiny() -> Self {
+        let mut c = Self::small();
+        c.name = "tiny".into();
+        c.image_size = 32;
+        c.search_grid = 32;
+        c.patch_channels = 8;
+        c.width = 32;
+        c.depth = 2;
+        c.heads = 2;
+        c.feature_channels = 16;
+        c.moe.experts = 4;
+        c.moe.gates = 2;
+        c.mvep.points = 64;
+        c.mvep.hidden = 32;
+        c.head.width = 16;
+        c.head.layers = 1;
+        c.head.heads = 2;
+        c.text.embedding_dim = 16;
+        c
+    }
+
     /// The configuration that trains on a CPU: 112^2 views, patch 8, width 128, 4 layers.
     pub fn small() -> Self {
         ModelConfig {

@@ -134,6 +134,27 @@ impl GripperState {
     }
 }
 
+/// Writes the files that make `dir` a run folder [`TrainedRun::load`] can read: the config,
+/// the vocabulary and the task list (the checkpoints come from training).
+pub fn write_run_files(
+    dir: &Path,
+    config: &ModelConfig,
+    vocabulary: &Vocabulary,
+    tasks: &[String],
+) -> Result<(), TrainError> {
+    std::fs::create_dir_all(dir).map_err(|e| TrainError::io(dir, e))?;
+    let json = |v: serde_json::Result<String>| v.expect("plain data serialises").into_bytes();
+    checkpoint::write_atomic(&dir.join("config.toml"), config.to_toml().as_bytes())?;
+    checkpoint::write_atomic(
+        &dir.join("vocabulary.json"),
+        &json(serde_json::to_string_pretty(vocabulary)),
+    )?;
+    checkpoint::write_atomic(
+        &dir.join("tasks.json"),
+        &json(serde_json::to_string_pretty(tasks)),
+    )
+}
+
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, TrainError> {
     let bytes = std::fs::read(path).map_err(|e| TrainError::io(path, e))?;
     serde_json::from_slice(&bytes).map_err(|e| TrainError::Data {

@@ -35,6 +35,17 @@ pub enum Command {
     /// Draw a run's PNG plots from its metrics.jsonl: losses.png, rewards.png (stage 2) and
     /// routing.png (task x expert usage). `tvve train` draws them at the end too.
     Plot(PlotArgs),
+    /// Closed-loop evaluation in the built-in simulator: success per task over repeated runs
+    /// (mean ± std), the view ablation (--views learned,fixed,random), robustness suites
+    /// (--suite og), several runs ranked (--compare), --json and a Markdown + PNG --report.
+    Eval(crate::commands::eval::EvalArgs),
+    /// End to end on the built-in simulator, CPU only: demos for three tasks, training stages
+    /// 1 -> 2 -> 3 of the `small` config (briefly), evaluation of learned vs fixed views and the
+    /// report (about 10 minutes on 2 cores).
+    Quickstart(crate::commands::quickstart::QuickstartArgs),
+    /// PNGs of what a run looks at for one recorded frame: fixed and learned stage-2 views with
+    /// heatmaps, and a 3D sketch of the virtual cameras; prints the actions as JSON.
+    Viz(crate::commands::viz::VizArgs),
 }
 
 #[derive(Debug, Args)]

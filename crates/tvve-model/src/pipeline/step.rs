@@ -19,7 +19,9 @@ use super::inputs::{
     ActionTarget, Language, Observation, Prepared, mvep_points, prepare_stage1_batch,
     prepare_stage2,
 };
-use super::types::{ActTrace, Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource};
+use super::types::{
+    ActTrace, Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource,
+};
 use crate::head::Teacher;
 use crate::layers::{int_tensor, to_vec};
 use crate::losses::{

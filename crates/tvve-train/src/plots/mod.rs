@@ -3,7 +3,7 @@
 //! (task x expert usage of MVT-2's TaskMoE over the supervised steps, like the paper's routing
 //! figure). Each panel has its own y range, printed at its corners.
 
-mod canvas;
+pub mod canvas;
 
 use std::path::{Path, PathBuf};
 

@@ -11,23 +11,7 @@ use tvve_train::dataset::Dataset;
 
 /// A model small enough for CI: 32^2 views, width 32, 2 layers.
 pub fn tiny() -> ModelConfig {
-    let mut c = ModelConfig::small();
-    c.name = "tiny".into();
-    c.image_size = 32;
-    c.search_grid = 32;
-    c.patch_channels = 8;
-    c.width = 32;
-    c.depth = 2;
-    c.heads = 2;
-    c.feature_channels = 16;
-    c.moe.experts = 4;
-    c.moe.gates = 2;
-    c.mvep.points = 64;
-    c.mvep.hidden = 32;
-    c.head.width = 16;
-    c.head.layers = 1;
-    c.head.heads = 2;
-    c.text.embedding_dim = 16;
+    let c = ModelConfig::tiny();
     c.validate().unwrap();
     c
 }

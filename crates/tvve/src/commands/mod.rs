@@ -4,9 +4,12 @@ mod bench_model;
 mod bench_render;
 mod bench_train;
 mod data;
+pub mod eval;
+pub mod quickstart;
 mod render;
 mod sim;
 mod train;
+pub mod viz;
 
 use anyhow::Result;
 
@@ -18,6 +21,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Render(args) => render::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Plot(args) => train::plot(&args.run),
+        Command::Eval(args) => eval::run(&args),
+        Command::Quickstart(args) => quickstart::run(&args),
+        Command::Viz(args) => viz::run(&args),
         Command::Bench(BenchCommand::Render(args)) => bench_render::run(&args),
         Command::Data(DataCommand::Inspect(args)) => data::inspect(&args),
         Command::Data(DataCommand::Keyframes(args)) => data::keyframes(&args),

@@ -99,17 +99,7 @@ fn load(args: &TrainArgs) -> Result<(ModelConfig, Dataset)> {
         data.tasks.join(", "),
         data.vocabulary.len()
     );
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    std::fs::write(args.out.join("config.toml"), config.to_toml())?;
-    std::fs::write(
-        args.out.join("vocabulary.json"),
-        serde_json::to_string_pretty(&data.vocabulary)?,
-    )?;
-    std::fs::write(
-        args.out.join("tasks.json"),
-        serde_json::to_string_pretty(&data.tasks)?,
-    )?;
+    tvve_train::run::write_run_files(&args.out, &config, &data.vocabulary, &data.tasks)?;
     Ok((config, data))
 }
 

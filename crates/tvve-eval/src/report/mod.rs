@@ -1,0 +1,148 @@
+//! The evaluation report: `report.md` with the tables of [`tables`], and the PNGs it shows:
+//! `success.png` (per task, per compared policy), `perturbation.png` (per suite condition),
+//! `latency.png` (per-stage breakdown) and `views.png` (the learned virtual views of a few
+//! steps, [`views`]). Everything is derived from the [`crate::EvalReport`]s and traces passed in.
+
+pub mod charts;
+pub mod tables;
+pub mod views;
+
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+use crate::EvalError;
+use crate::policy::ViewTrace;
+pub use tables::Entry;
+
+/// What a report shows.
+#[derive(Debug, Clone, Default)]
+pub struct ReportInput {
+    /// Title line.
+    pub title: String,
+    /// Compared evaluations (label, report).
+    pub entries: Vec<Entry>,
+    /// Traced steps for the views figure.
+    pub traces: Vec<ViewTrace>,
+    /// Free lines under the title (commands used, run folders, caveats).
+    pub notes: Vec<String>,
+}
+
+/// Writes `report.md` and its PNGs into `dir`; returns the Markdown path.
+pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, EvalError> {
+    std::fs::create_dir_all(dir).map_err(|e| EvalError::io(dir, e))?;
+    let save = |canvas: tvve_train::plots::Canvas, name: &str| -> Result<(), EvalError> {
+        let path = dir.join(name);
+        canvas.save(&path).map_err(|e| EvalError::io(&path, e))
+    };
+    let labels: Vec<String> = input.entries.iter().map(|(l, _)| l.clone()).collect();
+    let mut md = format!("# {}\n\n", input.title);
+    for n in &input.notes {
+        let _ = writeln!(md, "- {n}");
+    }
+    if let Some((_, first)) = input.entries.first() {
+        let _ = writeln!(
+            md,
+            "\n{} episodes per task x {} repeats from evaluation seeds (offset {}); success in %, mean ± std over repeats.\n",
+            first.episodes, first.repeats, first.seed
+        );
+    }
+    md.push_str("## Success per task\n\n");
+    md.push_str(&tables::success_table(&input.entries));
+    let rows: Vec<(String, Vec<f64>)> = task_rows(&input.entries);
+    save(
+        charts::grouped_bars("SUCCESS PER TASK (%)", &rows, &labels, 100.0),
+        "success.png",
+    )?;
+    md.push_str("\n![success per task](success.png)\n\n");
+    if let Some(t) = tables::condition_table(&input.entries) {
+        md.push_str("## Success by perturbation (mean over tasks, %)\n\n");
+        md.push_str(&t);
+        save(
+            charts::grouped_bars(
+                "SUCCESS BY PERTURBATION (%)",
+                &condition_rows(&input.entries),
+                &labels,
+                100.0,
+            ),
+            "perturbation.png",
+        )?;
+        md.push_str("\n![success by perturbation](perturbation.png)\n\n");
+    }
+    if let Some(t) = tables::latency_table(&input.entries) {
+        md.push_str("## Latency per policy step\n\n");
+        md.push_str(&t);
+        let with: Vec<&Entry> = input
+            .entries
+            .iter()
+            .filter(|(_, r)| !r.latency_ms.is_empty())
+            .collect();
+        let series: Vec<String> = with.iter().map(|(l, _)| l.clone()).collect();
+        let stages: Vec<(String, Vec<f64>)> = tables::LATENCY_STAGES
+            .iter()
+            .map(|s| {
+                let v = with
+                    .iter()
+                    .map(|(_, r)| r.latency_ms.get(*s).copied().unwrap_or(0.0))
+                    .collect();
+                (s.to_string(), v)
+            })
+            .collect();
+        save(charts::latency_bars(&series, &stages), "latency.png")?;
+        md.push_str("\n![latency](latency.png)\n\n");
+    }
+    if !input.traces.is_empty() {
+        md.push_str("## What the policy looked at\n\n");
+        md.push_str(
+            "Left: the scene cloud, the stage-2 cameras (coloured squares, lines of sight to the \
+             stage-1 point) and the predicted gripper position (red cross). Right: each stage-2 \
+             view with its heatmap (red to yellow = more likely).\n\n",
+        );
+        save(views::views_figure(&input.traces), "views.png")?;
+        md.push_str("![views](views.png)\n\n");
+    }
+    md.push_str("## Outcomes\n\n| Policy | Outcomes |\n|---|---|\n");
+    for (label, r) in &input.entries {
+        let parts: Vec<String> = r.outcomes.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        let _ = writeln!(md, "| {label} | {} |", parts.join(", "));
+    }
+    let path = dir.join("report.md");
+    std::fs::write(&path, md).map_err(|e| EvalError::io(&path, e))?;
+    Ok(path)
+}
+
+fn task_rows(entries: &[Entry]) -> Vec<(String, Vec<f64>)> {
+    let mut tasks: Vec<&String> = entries.iter().flat_map(|(_, r)| r.tasks.keys()).collect();
+    tasks.sort();
+    tasks.dedup();
+    let mut rows: Vec<(String, Vec<f64>)> = tasks
+        .into_iter()
+        .map(|t| {
+            let v = entries
+                .iter()
+                .map(|(_, r)| r.tasks.get(t).map(|x| x.success_mean).unwrap_or(0.0))
+                .collect();
+            (t.clone(), v)
+        })
+        .collect();
+    rows.push(("MEAN".into(), entries.iter().map(|(_, r)| r.mean).collect()));
+    rows
+}
+
+fn condition_rows(entries: &[Entry]) -> Vec<(String, Vec<f64>)> {
+    let mut names: Vec<&String> = entries
+        .iter()
+        .flat_map(|(_, r)| r.conditions.keys())
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+        .into_iter()
+        .map(|c| {
+            let v = entries
+                .iter()
+                .map(|(_, r)| r.conditions.get(c).map(|x| x.mean).unwrap_or(0.0))
+                .collect();
+            (c.clone(), v)
+        })
+        .collect()
+}

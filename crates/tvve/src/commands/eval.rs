@@ -1,0 +1,254 @@
+//! `tvve eval`: closed-loop evaluation of trained runs (or of the expert / random baselines) in
+//! the built-in simulator, with the view ablations, robustness suites, several runs compared
+//! by average rank, a JSON document and a Markdown + PNG report.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use burn::tensor::Device;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::{Value, json};
+use tvve_eval::episode::{EpisodeResult, Outcome};
+use tvve_eval::policy::model::{parse_views, views_name};
+use tvve_eval::report::{Entry, ReportInput, write_report};
+use tvve_eval::{EvalOptions, EvalReport, ExpertPolicy, ModelPolicy, Policy, RandomPolicy, Suite};
+use tvve_geom::SceneBounds;
+use tvve_train::run::TrainedRun;
+
+/// Traced steps per task-episode for the views figure, and the most rows it gets.
+const TRACE_STEPS: usize = 3;
+const TRACE_ROWS: usize = 6;
+
+#[derive(Debug, Clone, Args)]
+pub struct EvalArgs {
+    /// Run folder written by `tvve train` (its latest checkpoint is evaluated).
+    #[arg(long, required_unless_present_any = ["policy", "compare"])]
+    pub run: Option<PathBuf>,
+    /// Evaluate a baseline instead of a run: `expert` (the scripted expert) or `random`.
+    #[arg(long)]
+    pub policy: Option<String>,
+    /// Tasks, comma-separated (default: the run's training tasks; every task for baselines).
+    #[arg(long, value_delimiter = ',')]
+    pub tasks: Vec<String>,
+    /// Episodes per task and repeat (RLBench: 25).
+    #[arg(long, default_value_t = 25)]
+    pub episodes: usize,
+    /// Repeats; tables show mean ± std over them.
+    #[arg(long, default_value_t = 3)]
+    pub repeats: usize,
+    /// Stage-2 views, comma-separated for the ablation: learned (MVEP), fixed (stage 1's cube
+    /// views), random (uniform in MVEP's ranges).
+    #[arg(long, value_delimiter = ',', default_value = "learned")]
+    pub views: Vec<String>,
+    /// Robustness suite: none, og (every factor in turn) or one factor (light_color,
+    /// table_color, table_texture, background_texture, distractor, camera_pose, occlusion).
+    #[arg(long, default_value = "none")]
+    pub suite: String,
+    /// Offset into the evaluation seeds (scenes are disjoint from training seeds either way).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Further runs (folders) or earlier `--json` files to evaluate / include and rank with
+    /// this one, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub compare: Vec<PathBuf>,
+    /// Scene bounds `x0,y0,z0,x1,y1,z1` (default RLBench's).
+    #[arg(long, value_delimiter = ',', num_args = 6)]
+    pub bounds: Vec<f64>,
+    /// Print one JSON document on stdout, or write it to FILE.
+    #[arg(long, num_args = 0..=1, default_missing_value = "-")]
+    pub json: Option<PathBuf>,
+    /// Write report.md and its PNGs into DIR.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+}
+
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let bounds = bounds(&args.bounds)?;
+    let suite = Suite::parse(&args.suite)?;
+    let mut entries: Vec<Entry> = Vec::new();
+    let mut traces = Vec::new();
+    let mut sources: Vec<PathBuf> = args.run.iter().cloned().collect();
+    sources.extend(args.compare.iter().cloned());
+    if let Some(name) = &args.policy {
+        let mut policy: Box<dyn Policy> = match name.as_str() {
+            "expert" => Box::new(ExpertPolicy::new()),
+            "random" => Box::new(RandomPolicy::new(bounds, args.seed)),
+            other => bail!("--policy {other}: expected expert or random"),
+        };
+        let tasks = if args.tasks.is_empty() {
+            tvve_sim::task::all_tasks()
+                .iter()
+                .map(|t| t.name().to_string())
+                .collect()
+        } else {
+            args.tasks.clone()
+        };
+        let options = options(args, tasks, bounds);
+        let report = run_one(policy.as_mut(), &options, suite, "-")?;
+        entries.push((policy.describe(), report));
+    }
+    for source in &sources {
+        if source.extension().is_some_and(|e| e == "json") {
+            entries.extend(read_entries(source)?);
+            continue;
+        }
+        let run = TrainedRun::load(source, &Device::flex())
+            .with_context(|| format!("loading run {}", source.display()))?;
+        eprintln!(
+            "run {}: checkpoint {}",
+            source.display(),
+            run.checkpoint.display()
+        );
+        let tasks = if args.tasks.is_empty() {
+            run.tasks.clone()
+        } else {
+            args.tasks.clone()
+        };
+        let first_views = parse_views(&args.views[0])?;
+        let mut policy = ModelPolicy::new(run, first_views, bounds).with_traces(1, TRACE_STEPS);
+        policy.check_tasks(&tasks)?;
+        let options = options(args, tasks, bounds);
+        for name in &args.views {
+            let views = parse_views(name)?;
+            policy.set_views(views);
+            let report = run_one(&mut policy, &options, suite, views_name(views))?;
+            entries.push((policy.describe(), report));
+            traces.extend(policy.take_traces());
+        }
+    }
+    if entries.is_empty() {
+        bail!("nothing to evaluate: give --run, --policy or --compare");
+    }
+    traces.truncate(TRACE_ROWS);
+    eprintln!("\n{}", tvve_eval::report::tables::success_table(&entries));
+    if let Some(dir) = &args.report {
+        let input = ReportInput {
+            title: "tvve evaluation".into(),
+            entries: entries.clone(),
+            traces,
+            notes: vec![format!(
+                "command: `tvve {}`",
+                std::env::args().skip(1).collect::<Vec<_>>().join(" ")
+            )],
+        };
+        let path = write_report(dir, &input)?;
+        eprintln!("report: {}", path.display());
+    }
+    if let Some(target) = &args.json {
+        let doc = json_document(&entries);
+        let text = serde_json::to_string_pretty(&doc)?;
+        if target == Path::new("-") {
+            println!("{text}");
+        } else {
+            std::fs::write(target, text + "\n")
+                .with_context(|| format!("writing {}", target.display()))?;
+            eprintln!("json: {}", target.display());
+        }
+    }
+    Ok(())
+}
+
+fn bounds(values: &[f64]) -> Result<SceneBounds> {
+    if values.is_empty() {
+        return Ok(SceneBounds::RLBENCH);
+    }
+    let v: [f64; 6] = values
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("--bounds needs 6 numbers, got {}", values.len()))?;
+    SceneBounds::from_flat(v).context("--bounds")
+}
+
+fn options(args: &EvalArgs, tasks: Vec<String>, bounds: SceneBounds) -> EvalOptions {
+    EvalOptions {
+        tasks,
+        episodes: args.episodes,
+        repeats: args.repeats,
+        seed: args.seed,
+        bounds,
+        ..EvalOptions::default()
+    }
+}
+
+/// Evaluates one policy with a progress bar.
+pub fn run_one(
+    policy: &mut dyn Policy,
+    options: &EvalOptions,
+    suite: Suite,
+    views: &str,
+) -> Result<EvalReport> {
+    let total = options.tasks.len() * options.episodes * options.repeats * suite.conditions().len();
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} {bar:30} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar.set_prefix(policy.describe());
+    bar.enable_steady_tick(Duration::from_millis(500));
+    let (mut wins, mut done) = (0usize, 0usize);
+    let mut progress = |condition: &str, r: &EpisodeResult| {
+        done += 1;
+        wins += (r.outcome == Outcome::Success) as usize;
+        bar.inc(1);
+        bar.set_message(format!(
+            "{condition} {} ep {} {:?} after {} steps; success so far {:.0}%",
+            r.spec.task,
+            r.spec.index,
+            r.outcome,
+            r.steps,
+            100.0 * wins as f64 / done as f64
+        ));
+    };
+    let report = tvve_eval::evaluate(policy, options, suite, views, &mut progress)?;
+    bar.finish_and_clear();
+    eprintln!(
+        "{}: mean success {:.1} ± {:.1} % over {} tasks",
+        policy.describe(),
+        report.mean,
+        report.mean_std,
+        report.tasks.len()
+    );
+    Ok(report)
+}
+
+/// The `--json` document: the first entry's report at the top level (the documented keys),
+/// and every entry with its average rank under `compare` when there are several.
+pub fn json_document(entries: &[Entry]) -> Value {
+    let mut doc = serde_json::to_value(&entries[0].1).expect("report serialises");
+    if entries.len() > 1 {
+        let reports: Vec<&EvalReport> = entries.iter().map(|(_, r)| r).collect();
+        let ranks = tvve_eval::compare::average_ranks(&reports);
+        let list: Vec<Value> = entries
+            .iter()
+            .zip(ranks)
+            .map(|((label, r), rank)| json!({"label": label, "average_rank": rank, "report": r}))
+            .collect();
+        doc["compare"] = Value::Array(list);
+    }
+    doc
+}
+
+/// The entries of an earlier `--json` file.
+fn read_entries(path: &Path) -> Result<Vec<Entry>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let doc: Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    if let Some(list) = doc.get("compare").and_then(Value::as_array) {
+        return list
+            .iter()
+            .map(|e| {
+                let label = e["label"].as_str().unwrap_or("?").to_string();
+                let report: EvalReport = serde_json::from_value(e["report"].clone())
+                    .with_context(|| format!("{}: compare entry {label}", path.display()))?;
+                Ok((label, report))
+            })
+            .collect();
+    }
+    let report: EvalReport = serde_json::from_value(doc)
+        .with_context(|| format!("{}: not a `tvve eval --json` document", path.display()))?;
+    Ok(vec![(report.policy.clone(), report)])
+}
