@@ -265,9 +265,10 @@ impl ModelConfig {
         }
     }
 
-    /// A preset by name (`small`, `paper`) or a TOML file.
+    /// A preset by name (`tiny` for smoke runs, `small`, `paper`) or a TOML file.
     pub fn resolve(name_or_path: &str) -> Result<Self, ModelError> {
         match name_or_path {
+            "tiny" => Ok(Self::tiny()),
             "small" => Ok(Self::small()),
             "paper" => Ok(Self::paper()),
             path => Self::from_toml_file(Path::new(path)),

@@ -56,7 +56,8 @@ pub struct PlotArgs {
 
 #[derive(Debug, Clone, Args)]
 pub struct TrainArgs {
-    /// `small`, `paper` or a TOML file (copy crates/tvve-model/configs/*.toml).
+    /// `small`, `paper`, `tiny` (32² views, for smoke runs) or a TOML file (copy
+    /// crates/tvve-model/configs/*.toml).
     #[arg(long, default_value = "small")]
     pub config: String,
     /// Dataset folder (either RLBench layout, e.g. from `tvve sim gen`).

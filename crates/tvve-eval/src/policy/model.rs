@@ -190,8 +190,9 @@ impl Policy for ModelPolicy {
             .episode
             .clone()
             .ok_or_else(|| EvalError::option("policy", "act before reset"))?;
-        let start = Instant::now();
+        // The simulator's camera rendering stands in for real cameras: not policy latency.
         let frame = env.observe()?;
+        let start = Instant::now();
         let cloud = fuse_cameras(&frame, &self.bounds)?;
         let point_cloud = start.elapsed().as_secs_f64() * 1e3;
         let observation =
