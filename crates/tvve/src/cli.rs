@@ -46,6 +46,10 @@ pub enum Command {
     /// PNGs of what a run looks at for one recorded frame: fixed and learned stage-2 views with
     /// heatmaps, and a 3D sketch of the virtual cameras; prints the actions as JSON.
     Viz(crate::commands::viz::VizArgs),
+    /// The policy server for a real robot: POST /act (RGB-D cameras, calibration, gripper,
+    /// instruction; JSON or the binary TVV1 frame) answers the next keyframe action; GET /info,
+    /// GET /healthz. One model step at a time behind a bounded queue.
+    Serve(crate::commands::serve::ServeArgs),
 }
 
 #[derive(Debug, Args)]

@@ -7,6 +7,7 @@ mod data;
 pub mod eval;
 pub mod quickstart;
 mod render;
+pub mod serve;
 mod sim;
 mod train;
 pub mod viz;
@@ -24,6 +25,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Eval(args) => eval::run(&args),
         Command::Quickstart(args) => quickstart::run(&args),
         Command::Viz(args) => viz::run(&args),
+        Command::Serve(args) => serve::run(&args),
         Command::Bench(BenchCommand::Render(args)) => bench_render::run(&args),
         Command::Data(DataCommand::Inspect(args)) => data::inspect(&args),
         Command::Data(DataCommand::Keyframes(args)) => data::keyframes(&args),
