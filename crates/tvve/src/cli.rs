@@ -219,7 +219,7 @@ pub struct DataPointcloudArgs {
     #[arg(long, value_delimiter = ',')]
     pub cameras: Vec<String>,
     /// Crop to bounds: `none`, `rlbench`, `fit` or `x0,y0,z0,x1,y1,z1`.
-    #[arg(long, default_value = "none")]
+    #[arg(long, default_value = "none", allow_hyphen_values = true)]
     pub bounds: String,
 }
 
@@ -306,7 +306,7 @@ pub struct RenderArgs {
     pub size: usize,
     /// Scene bounds: `rlbench` ([-0.3,-0.5,0.6,0.7,0.5,1.6]), `fit` (the cloud's bounding box),
     /// or `x0,y0,z0,x1,y1,z1` in metres.
-    #[arg(long, default_value = "rlbench")]
+    #[arg(long, default_value = "rlbench", allow_hyphen_values = true)]
     pub bounds: String,
     /// Splat radius in pixels (default: RVT-2's 0.012 cube units at this size; 1.344 px at 224).
     #[arg(long)]

@@ -54,7 +54,12 @@ pub struct EvalArgs {
     #[arg(long, value_delimiter = ',')]
     pub compare: Vec<PathBuf>,
     /// Scene bounds `x0,y0,z0,x1,y1,z1` (default RLBench's).
-    #[arg(long, value_delimiter = ',', num_args = 6)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 6,
+        allow_negative_numbers = true
+    )]
     pub bounds: Vec<f64>,
     /// Print one JSON document on stdout, or write it to FILE.
     #[arg(long, num_args = 0..=1, default_missing_value = "-")]

@@ -21,7 +21,7 @@ pub struct ServeArgs {
     #[arg(long, default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
     /// Scene bounds `x0,y0,z0,x1,y1,z1` in the world frame (metres), or `rlbench`.
-    #[arg(long, default_value = "rlbench")]
+    #[arg(long, default_value = "rlbench", allow_hyphen_values = true)]
     pub bounds: String,
     /// Fuse only these request cameras (comma-separated names); the others are ignored.
     /// Default: every camera of the request.
@@ -31,10 +31,10 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = 8)]
     pub queue: usize,
     /// Seconds from a request's arrival to its reply; past it the answer is 504.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub timeout_s: f64,
     /// Largest request body in MiB; larger ones are answered 413.
-    #[arg(long, default_value_t = 64.0)]
+    #[arg(long, default_value_t = 64.0, allow_negative_numbers = true)]
     pub max_body_mb: f64,
 }
 

@@ -71,7 +71,13 @@ pub fn run(args: &VizArgs) -> Result<()> {
     };
     let mut cloud = episode.point_cloud(args.frame, &[])?;
     let bounds = SceneBounds::RLBENCH;
-    let _ = cloud.crop(&bounds);
+    cloud.crop(&bounds).with_context(|| {
+        format!(
+            "{} frame {}: no point inside RLBench's scene bounds",
+            args.episode.display(),
+            args.frame
+        )
+    })?;
     let o = &episode.demo.observations[args.frame];
     let gripper = GripperState {
         open: o.gripper_open > 0.5,
