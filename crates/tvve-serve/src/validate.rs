@@ -216,18 +216,26 @@ fn camera_points(c: &CameraFrame, field: &str) -> Result<PointCloud<World>, ApiE
         .map_err(|err| ApiError::invalid(field, err.to_string()))
 }
 
-/// `[fx, fy, cx, cy]` of an OpenCV `K` without skew.
-fn check_intrinsics(k: &[[f64; 3]; 3], field: &str) -> Result<[f64; 4], ApiError> {
-    for (r, row) in k.iter().enumerate() {
-        for (c, v) in row.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(ApiError::invalid(
-                    field,
-                    format!("K[{r}][{c}] must be finite, got {v}"),
-                ));
-            }
+/// An error naming the first non-finite entry `NAME[r][c]` of a matrix's rows.
+fn check_finite<'a>(
+    rows: impl Iterator<Item = &'a [f64]>,
+    name: &str,
+    field: &str,
+) -> Result<(), ApiError> {
+    for (r, row) in rows.enumerate() {
+        if let Some((c, v)) = row.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(ApiError::invalid(
+                field,
+                format!("{name}[{r}][{c}] must be finite, got {v}"),
+            ));
         }
     }
+    Ok(())
+}
+
+/// `[fx, fy, cx, cy]` of an OpenCV `K` without skew.
+fn check_intrinsics(k: &[[f64; 3]; 3], field: &str) -> Result<[f64; 4], ApiError> {
+    check_finite(k.iter().map(|row| row.as_slice()), "K", field)?;
     let zeros = [
         (0, 1, 0.0),
         (1, 0, 0.0),
@@ -262,16 +270,7 @@ fn check_intrinsics(k: &[[f64; 3]; 3], field: &str) -> Result<[f64; 4], ApiError
 
 /// The camera-to-world matrix, checked to be a rigid transform.
 fn check_extrinsics(e: &[[f64; 4]; 4], field: &str) -> Result<Matrix4<f64>, ApiError> {
-    for (r, row) in e.iter().enumerate() {
-        for (c, v) in row.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(ApiError::invalid(
-                    field,
-                    format!("E[{r}][{c}] must be finite, got {v}"),
-                ));
-            }
-        }
-    }
+    check_finite(e.iter().map(|row| row.as_slice()), "E", field)?;
     if e[3] != [0.0, 0.0, 0.0, 1.0] {
         return Err(ApiError::invalid(
             field,
