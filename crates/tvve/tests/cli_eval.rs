@@ -87,3 +87,62 @@ fn bad_options_are_named() {
     let (ok, _, err) = tvve(&["eval", "--policy", "oracle"]);
     assert!(!ok && err.contains("oracle"), "{err}");
 }
+
+#[test]
+fn expert_noise_flags_are_checked_and_reported() {
+    let base = [
+        "eval",
+        "--policy",
+        "expert",
+        "--tasks",
+        "reach_target",
+        "--episodes",
+        "2",
+        "--repeats",
+        "1",
+        "--json",
+    ];
+    let (ok, out, err) = tvve(&[&base[..], &["--noise-mm", "2", "--noise-deg", "1.5"]].concat());
+    assert!(ok, "{err}");
+    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(doc["expert_noise"]["mm"], 2.0, "{out}");
+    assert_eq!(doc["expert_noise"]["deg"], 1.5, "{out}");
+    for key in ["tasks", "mean", "views", "suite", "latency_ms", "outcomes"] {
+        assert!(doc.get(key).is_some(), "missing {key}: {out}");
+    }
+    // Without the flags the expert reports zero noise; the same flags give the same document.
+    let (ok, plain, err) = tvve(&base);
+    assert!(ok, "{err}");
+    let plain: serde_json::Value = serde_json::from_str(&plain).unwrap();
+    assert_eq!(
+        plain["expert_noise"],
+        serde_json::json!({"mm": 0.0, "deg": 0.0})
+    );
+    let (ok, again, err) = tvve(&[&base[..], &["--noise-mm", "2", "--noise-deg", "1.5"]].concat());
+    assert!(ok, "{err}");
+    let again: serde_json::Value = serde_json::from_str(&again).unwrap();
+    assert_eq!(doc["tasks"], again["tasks"]);
+
+    for (flag, value) in [
+        ("--noise-mm", "-1"),
+        ("--noise-deg", "-0.5"),
+        ("--noise-mm", "NaN"),
+        ("--noise-deg", "inf"),
+    ] {
+        let (ok, _, err) = tvve(&[&base[..], &[flag, value]].concat());
+        assert!(
+            !ok && err.contains(flag) && err.contains(value),
+            "{flag} {value}: {err}"
+        );
+    }
+    let (ok, _, err) = tvve(&["eval", "--policy", "random", "--noise-mm", "5"]);
+    assert!(
+        !ok && err.contains("--noise-mm") && err.contains("expert"),
+        "{err}"
+    );
+    let (ok, _, err) = tvve(&["eval", "--run", "/no/such/run", "--noise-deg", "5"]);
+    assert!(
+        !ok && err.contains("--noise-deg") && err.contains("expert"),
+        "{err}"
+    );
+}

@@ -4,10 +4,12 @@
 
 mod expert;
 pub mod model;
+pub mod noise;
 mod random;
 
 pub use expert::ExpertPolicy;
 pub use model::{ModelPolicy, ViewTrace};
+pub use noise::ActionNoise;
 pub use random::RandomPolicy;
 
 use serde::{Deserialize, Serialize};

@@ -11,6 +11,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 use tvve_eval::episode::{EpisodeResult, Outcome};
+use tvve_eval::policy::ActionNoise;
 use tvve_eval::policy::model::{parse_views, views_name};
 use tvve_eval::report::{Entry, ReportInput, write_report};
 use tvve_eval::{EvalOptions, EvalReport, ExpertPolicy, ModelPolicy, Policy, RandomPolicy, Suite};
@@ -67,18 +68,27 @@ pub struct EvalArgs {
     /// Write report.md and its PNGs into DIR.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// With `--policy expert`: Gaussian noise on every keyframe position, std MM millimetres
+    /// per axis (seeded per episode and step; see docs/precision.md).
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    pub noise_mm: Option<f64>,
+    /// With `--policy expert`: rotation noise, a rotation vector with std DEG degrees per
+    /// component composed with every keyframe orientation.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub noise_deg: Option<f64>,
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
     let bounds = bounds(&args.bounds)?;
     let suite = Suite::parse(&args.suite)?;
+    let noise = expert_noise(args)?;
     let mut entries: Vec<Entry> = Vec::new();
     let mut traces = Vec::new();
     let mut sources: Vec<PathBuf> = args.run.iter().cloned().collect();
     sources.extend(args.compare.iter().cloned());
     if let Some(name) = &args.policy {
         let mut policy: Box<dyn Policy> = match name.as_str() {
-            "expert" => Box::new(ExpertPolicy::new()),
+            "expert" => Box::new(ExpertPolicy::with_noise(noise, args.seed)),
             "random" => Box::new(RandomPolicy::new(bounds, args.seed)),
             other => bail!("--policy {other}: expected expert or random"),
         };
@@ -142,7 +152,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         eprintln!("report: {}", path.display());
     }
     if let Some(target) = &args.json {
-        let doc = json_document(&entries);
+        let mut doc = json_document(&entries);
+        if args.policy.as_deref() == Some("expert") {
+            // The policy's entry is the first, whose report is the top level.
+            doc["expert_noise"] = json!({"mm": noise.position_mm, "deg": noise.rotation_deg});
+        }
         let text = serde_json::to_string_pretty(&doc)?;
         if target == Path::new("-") {
             println!("{text}");
@@ -153,6 +167,30 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The expert's action noise: `--noise-mm` / `--noise-deg` need `--policy expert`, and each
+/// must be a finite, non-negative standard deviation.
+fn expert_noise(args: &EvalArgs) -> Result<ActionNoise> {
+    let given = [
+        ("--noise-mm", args.noise_mm),
+        ("--noise-deg", args.noise_deg),
+    ];
+    if args.policy.as_deref() != Some("expert")
+        && let Some((flag, _)) = given.iter().find(|(_, v)| v.is_some())
+    {
+        let got = match &args.policy {
+            Some(p) => format!("--policy {p}"),
+            None => "no --policy".into(),
+        };
+        bail!(
+            "{flag} perturbs the scripted expert's actions: it needs --policy expert (got {got})"
+        );
+    }
+    Ok(ActionNoise::new(
+        args.noise_mm.unwrap_or(0.0),
+        args.noise_deg.unwrap_or(0.0),
+    )?)
 }
 
 fn bounds(values: &[f64]) -> Result<SceneBounds> {

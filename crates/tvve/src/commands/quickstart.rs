@@ -103,6 +103,8 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
         bounds: Vec::new(),
         json: Some(report.join("eval.json")),
         report: Some(report.clone()),
+        noise_mm: None,
+        noise_deg: None,
     })?;
     eprintln!(
         "\nquickstart done in {:.1} min: report {}",
