@@ -5,7 +5,7 @@
 //! Layout, little-endian: a 32-byte header (`TVVESMPL`, version u32, sample count u32, payload
 //! length u64, checksum of the offset table u64), then the payload: one u64 offset per sample,
 //! then the records. A record is its length u64, its checksum u64, and its body: task,
-//! variation, instructions, frame, keyframe, proprio, action, and the cloud as per-axis
+//! variation, instructions, frame, keyframe, step, proprio, action, and the cloud as per-axis
 //! `lo`/`step` (f32) with u16 coordinates and u8 colours. Coordinates are thus quantised to
 //! 1/65535 of the cloud's extent (15 um for RLBench's 1 m bounds, far below a stage-2 pixel's
 //! 1.1 mm); colours come from 8-bit PNGs, so they are exact.
@@ -19,7 +19,7 @@ use crate::DataError;
 use crate::sample::{TargetAction, TrainingSample};
 
 const MAGIC: &[u8; 8] = b"TVVESMPL";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 const HEADER: usize = 32;
 /// Largest u16 coordinate.
 const LEVELS: f32 = 65535.0;
@@ -173,6 +173,7 @@ fn encode_sample(s: &TrainingSample, out: &mut Vec<u8>) {
     }
     out.extend_from_slice(&(s.frame as u32).to_le_bytes());
     out.extend_from_slice(&(s.keyframe as u32).to_le_bytes());
+    out.extend_from_slice(&(s.step as u32).to_le_bytes());
     s.proprio
         .iter()
         .for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
@@ -264,6 +265,7 @@ fn decode_sample(r: &mut Reader, s: &mut TrainingSample) -> Option<()> {
     }
     s.frame = r.u32()? as usize;
     s.keyframe = r.u32()? as usize;
+    s.step = r.u32()? as usize;
     s.proprio = [r.f32()?, r.f32()?, r.f32()?];
     let mut a = [0.0; 9];
     for v in &mut a {
@@ -329,6 +331,7 @@ mod tests {
             instructions: vec!["close the red jar".into(), "screw the lid on".into()],
             frame: 4,
             keyframe: 9,
+            step: 2,
             cloud: tvve_geom::PointCloud::new(
                 (0..n).map(|i| [i as f32, 0.5, -1.0]).collect(),
                 vec![[0.2, 0.4, 1.0]; n],
@@ -365,8 +368,22 @@ mod tests {
             }
             assert_eq!(a.cloud.len(), b.cloud.len());
             assert_eq!(
-                (&a.task, a.variation, &a.instructions, a.frame, a.keyframe),
-                (&b.task, b.variation, &b.instructions, b.frame, b.keyframe)
+                (
+                    &a.task,
+                    a.variation,
+                    &a.instructions,
+                    a.frame,
+                    a.keyframe,
+                    a.step
+                ),
+                (
+                    &b.task,
+                    b.variation,
+                    &b.instructions,
+                    b.frame,
+                    b.keyframe,
+                    b.step
+                )
             );
             assert_eq!((a.proprio, a.action), (b.proprio, b.action));
             for (ca, cb) in a.cloud.rgb().iter().zip(b.cloud.rgb()) {

@@ -35,7 +35,7 @@ pub use image_io::{RgbImage, read_rgb_png, write_rgb_png};
 pub use keyframes::{KeyframeInput, STOPPING_DELTA, discover_keyframes, discover_keyframes_with};
 pub use layout::{EpisodeRef, discover_episodes, episode_ref};
 pub use sample::{
-    CollisionLabelFrame, SampleOptions, TargetAction, TrainingSample, episode_keyframes,
-    episode_samples,
+    AUGMENTATION_MARGIN, CollisionLabelFrame, SampleOptions, TargetAction, TrainingSample,
+    episode_keyframes, episode_samples,
 };
 pub use write::{CameraFrame, EpisodeRecord, write_episode};

@@ -21,10 +21,21 @@ pub enum CollisionLabelFrame {
     AtObservation,
 }
 
+/// Metres added on each side of the scene bounds, per axis, when samples are kept for the SE(3)
+/// augmentation, so that every point it can move into the bounds is there. It translates by up
+/// to 12.5 % of the extent (0.125 m per axis for RLBench's bounds) and turns by up to 45 degrees
+/// about the target: a point of the bounds comes from at most `0.177 + 2 sin(22.5 deg) x
+/// (1.414 + 0.177) = 1.39 m` away in x-y, and from at most 0.125 m away in z (the turn is
+/// about z). The z margin is what keeps the floor out.
+pub const AUGMENTATION_MARGIN: [f64; 3] = [1.4, 1.4, 0.13];
+
 /// How samples are built.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SampleOptions {
-    /// Points outside are cropped.
+    /// Points outside are cropped. Training loads with the scene bounds plus
+    /// [`AUGMENTATION_MARGIN`], so that the SE(3) augmentation moves real points into the
+    /// bounds' edges, and the model crops to the scene bounds after it (RVT-2 augments the
+    /// whole cloud, then `move_pc_in_bound` crops).
     pub bounds: SceneBounds,
     /// Cameras to fuse (empty: all the episode has).
     pub cameras: Vec<String>,
@@ -92,6 +103,9 @@ pub struct TrainingSample {
     pub frame: usize,
     /// The keyframe the action comes from.
     pub keyframe: usize,
+    /// Keyframe index of the observation: 0 for the episode start, `i` for the `i`-th keyframe
+    /// (the policy step it corresponds to in closed loop; PerAct / RVT-2's time input).
+    pub step: usize,
     /// Fused, cropped world cloud of the observation.
     pub cloud: PointCloud<World>,
     /// `[gripper_open, finger joint 0, finger joint 1]` at the observation (ARP / TAVP).
@@ -124,7 +138,8 @@ pub fn episode_samples(
     let starts = std::iter::once(0).chain(keyframes.iter().copied());
     starts
         .zip(keyframes.iter().copied())
-        .map(|(frame, keyframe)| sample(episode, task, frame, keyframe, options))
+        .enumerate()
+        .map(|(step, (frame, keyframe))| sample(episode, task, frame, keyframe, step, options))
         .collect()
 }
 
@@ -133,6 +148,7 @@ fn sample(
     task: &str,
     frame: usize,
     keyframe: usize,
+    step: usize,
     options: &SampleOptions,
 ) -> Result<TrainingSample, DataError> {
     let obs = &episode.demo.observations;
@@ -166,6 +182,7 @@ fn sample(
         instructions: episode.descriptions.clone(),
         frame,
         keyframe,
+        step,
         cloud,
         proprio: [
             now.gripper_open as f32,

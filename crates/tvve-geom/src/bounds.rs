@@ -64,6 +64,16 @@ impl SceneBounds {
         (0..3).all(|i| p[i] >= self.min[i] && p[i] <= self.max[i])
     }
 
+    /// The bounds grown by `margin[i]` metres on both sides of axis `i` (shrunk for a negative
+    /// margin, never past the centre).
+    pub fn expanded(&self, margin: [f64; 3]) -> Self {
+        let c = self.centre();
+        SceneBounds {
+            min: std::array::from_fn(|i| (self.min[i] - margin[i]).min(c[i])),
+            max: std::array::from_fn(|i| (self.max[i] + margin[i]).max(c[i])),
+        }
+    }
+
     /// `p` moved to the nearest point inside.
     pub fn clamp(&self, p: [f64; 3]) -> [f64; 3] {
         std::array::from_fn(|i| p[i].clamp(self.min[i], self.max[i]))
@@ -73,6 +83,16 @@ impl SceneBounds {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn expanded_grows_each_axis_and_never_inverts() {
+        let b = SceneBounds::RLBENCH.expanded([1.0, 0.5, 0.1]);
+        let close = |a: [f64; 3], b: [f64; 3]| (0..3).all(|i| (a[i] - b[i]).abs() < 1e-12);
+        assert!(close(b.min(), [-1.3, -1.0, 0.5]), "{b:?}");
+        assert!(close(b.max(), [1.7, 1.0, 1.7]), "{b:?}");
+        let shrunk = SceneBounds::RLBENCH.expanded([-5.0; 3]);
+        assert_eq!(shrunk.min(), shrunk.max());
+    }
 
     #[test]
     fn rlbench_bounds_centre_and_extent() {

@@ -32,8 +32,14 @@ pub struct ModelConfig {
     pub ff_mult: usize,
     /// Channels of the feature maps the heatmap decoder and the action head read (RVT-2: 128).
     pub feature_channels: usize,
-    /// Length of the proprioception vector: [gripper open, left finger, right finger] as ARP.
+    /// Length of the proprioception vector: [gripper open, left finger, right finger] as ARP
+    /// (3), plus the episode time step when `proprio_time` is on (4).
     pub proprio_dim: usize,
+    /// Append PerAct / RVT-2's time step `(1 - t / 24) * 2 - 1` (t = keyframe index of the
+    /// observation, the policy step in evaluation) to the proprioception. ARP and TAVP drop it;
+    /// it tells apart the steps of a task whose scenes look alike. Needs `proprio_dim = 4`.
+    #[serde(default)]
+    pub proprio_time: bool,
     /// Number of tasks the task embedding and the task-gate matrix have rows for.
     pub num_tasks: usize,
     /// Stage-2 zoom factor around the stage-1 point (RVT-2: 4).
@@ -124,6 +130,16 @@ pub struct HeadConfig {
     pub heads: usize,
     /// Rotation bins per axis (72 x 5 degrees).
     pub rotation_bins: usize,
+    /// Teacher forcing feeds the rotation tokens their true bin shifted by an offset in
+    /// `-n..=n` (probabilities 0.1 / 0.2 / 0.4 / 0.2 / 0.1 for n = 2, ARP's table made
+    /// symmetric; RVT-2's `rot_x_y_aug` is +-2 bins), so greedy decoding meets inputs it saw in
+    /// training. 0 turns it off.
+    #[serde(default = "default_teacher_noise_bins")]
+    pub teacher_noise_bins: usize,
+}
+
+fn default_teacher_noise_bins() -> usize {
+    2
 }
 
 /// Instruction encoder choice.
@@ -185,6 +201,7 @@ impl ModelConfig {
             ff_mult: 2,
             feature_channels: 64,
             proprio_dim: 3,
+            proprio_time: false,
             num_tasks: 18,
             zoom: 4.0,
             zoom_noise: 0.1,
@@ -217,12 +234,25 @@ impl ModelConfig {
                 layers: 2,
                 heads: 4,
                 rotation_bins: 72,
+                teacher_noise_bins: 2,
             },
             text: TextConfig {
                 encoder: TextEncoderKind::Learned,
                 max_tokens: 16,
                 embedding_dim: 64,
             },
+        }
+    }
+
+    /// The `small` architecture at 64^2 views (8 x 8 patches per view): a training step about
+    /// 5x cheaper than `small` on a CPU, 15.6 mm per stage-1 pixel and 3.9 mm per stage-2 pixel
+    /// of RLBench's 1 m bounds. The quickstart's config (docs/learning.md).
+    pub fn quick() -> Self {
+        ModelConfig {
+            name: "quick".into(),
+            image_size: 64,
+            search_grid: 64,
+            ..Self::small()
         }
     }
 
@@ -265,14 +295,25 @@ impl ModelConfig {
         }
     }
 
-    /// A preset by name (`tiny` for smoke runs, `small`, `paper`) or a TOML file.
+    /// A preset by name (`tiny` for smoke runs, `quick`, `small`, `paper`) or a TOML file.
     pub fn resolve(name_or_path: &str) -> Result<Self, ModelError> {
         match name_or_path {
             "tiny" => Ok(Self::tiny()),
             "small" => Ok(Self::small()),
+            "quick" => Ok(Self::quick()),
             "paper" => Ok(Self::paper()),
             path => Self::from_toml_file(Path::new(path)),
         }
+    }
+
+    /// The proprioception vector of an observation: `[gripper_open, finger 0, finger 1]`, and
+    /// with `proprio_time` the time step of `step` (the observation's keyframe index).
+    pub fn proprioception(&self, gripper_open: bool, fingers: [f32; 2], step: usize) -> Vec<f32> {
+        let mut v = vec![gripper_open as u8 as f32, fingers[0], fingers[1]];
+        if self.proprio_time {
+            v.push(time_step_feature(step));
+        }
+        v
     }
 
     /// Reads and validates a TOML file.
@@ -325,6 +366,25 @@ impl ModelConfig {
         }
         if self.heads == 0 || !self.width.is_multiple_of(self.heads) {
             return bad("heads", self.heads.to_string(), "must divide width");
+        }
+        let wanted_proprio = 3 + self.proprio_time as usize;
+        if self.proprio_dim != wanted_proprio {
+            return bad(
+                "proprio_dim",
+                self.proprio_dim.to_string(),
+                &format!(
+                    "must be {wanted_proprio} with proprio_time = {} (gripper open, two fingers{})",
+                    self.proprio_time,
+                    if self.proprio_time { ", time step" } else { "" }
+                ),
+            );
+        }
+        if self.head.teacher_noise_bins * 2 >= self.head.rotation_bins {
+            return bad(
+                "head.teacher_noise_bins",
+                self.head.teacher_noise_bins.to_string(),
+                "must be below half of head.rotation_bins",
+            );
         }
         if self.depth < 2 || !self.depth.is_multiple_of(2) {
             return bad("depth", self.depth.to_string(), "must be even and >= 2");
@@ -402,13 +462,25 @@ impl ModelConfig {
     }
 }
 
+/// PerAct / RVT-2's episode length for the time feature (`peract_utils` episode_length 25).
+pub const TIME_STEP_EPISODE_LENGTH: usize = 25;
+
+/// RVT-2's time feature `(1 - t / (L - 1)) * 2 - 1`: 1 at the first step, -1 at step 24.
+pub fn time_step_feature(step: usize) -> f32 {
+    ((1.0 - step as f64 / (TIME_STEP_EPISODE_LENGTH - 1) as f64) * 2.0 - 1.0) as f32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn presets_validate_and_round_trip_through_toml() {
-        for c in [ModelConfig::small(), ModelConfig::paper()] {
+        for c in [
+            ModelConfig::quick(),
+            ModelConfig::small(),
+            ModelConfig::paper(),
+        ] {
             c.validate().unwrap();
             assert_eq!(ModelConfig::from_toml_str(&c.to_toml()).unwrap(), c);
         }
@@ -432,9 +504,39 @@ mod tests {
     }
 
     #[test]
+    fn time_step_feature_follows_rvt2_and_needs_a_fourth_proprio_slot() {
+        assert_eq!(time_step_feature(0), 1.0);
+        assert!((time_step_feature(12) - 0.0).abs() < 1e-6);
+        assert_eq!(time_step_feature(24), -1.0);
+        let mut c = ModelConfig::small();
+        assert_eq!(
+            c.proprioception(true, [0.04, 0.03], 5),
+            vec![1.0, 0.04, 0.03]
+        );
+        c.proprio_time = true;
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("proprio_dim = 3"), "{err}");
+        c.proprio_dim = 4;
+        c.validate().unwrap();
+        let v = c.proprioception(false, [0.0, 0.0], 6);
+        assert_eq!(v.len(), 4);
+        assert!((v[3] - 0.5).abs() < 1e-6);
+        // Configs written before the option existed still load (defaults: off, 2 bins).
+        let old = ModelConfig::small()
+            .to_toml()
+            .replace("proprio_time = false\n", "")
+            .replace("teacher_noise_bins = 2\n", "");
+        assert_eq!(
+            ModelConfig::from_toml_str(&old).unwrap(),
+            ModelConfig::small()
+        );
+    }
+
+    #[test]
     fn shipped_toml_files_match_the_presets() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
         for (file, preset) in [
+            ("quick.toml", ModelConfig::quick()),
             ("small.toml", ModelConfig::small()),
             ("paper.toml", ModelConfig::paper()),
         ] {

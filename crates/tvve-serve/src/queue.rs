@@ -173,7 +173,7 @@ fn work(run: &TrainedRun, jobs: Receiver<Job>) {
         let queue_wait_ms = job.submitted.elapsed().as_secs_f64() * 1e3;
         let r = job.request;
         let result = catch_unwind(AssertUnwindSafe(|| {
-            let obs = run.observation(r.cloud, r.gripper, &r.instruction, r.task.index);
+            let obs = run.observation(r.cloud, r.gripper, &r.instruction, r.task.index, r.step);
             run.act(&obs, &r.options)
         }));
         let result = match result {

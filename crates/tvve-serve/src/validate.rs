@@ -43,6 +43,8 @@ pub struct PreparedRequest {
     pub task: TaskChoice,
     /// The step's options (views, seed, bounds).
     pub options: StepOptions,
+    /// The episode's policy step (the time input).
+    pub step: usize,
     /// The cameras that were fused.
     pub cameras_used: Vec<String>,
 }
@@ -127,6 +129,7 @@ pub fn prepare(request: ActRequest, rules: &RequestRules) -> Result<PreparedRequ
         instruction: request.instruction,
         task,
         options,
+        step: request.step,
         cameras_used,
     })
 }

@@ -5,6 +5,8 @@
 //! a resumed run continues with its Adam/LAMB moments instead of silently restarting them. Every file is written to a
 //! temporary name and renamed into place, and `latest` is replaced last, so a crash at any
 //! point leaves the previous checkpoint intact and `latest` pointing at a complete one.
+//! With validation, `RUN/checkpoints/stageS-best/` holds the checkpoint with the best held-out
+//! metrics so far (its `validation.json` says which) and `RUN/checkpoints/best` names it.
 
 use std::fs;
 use std::io::Write;
@@ -126,9 +128,61 @@ pub fn save(
     Ok(dir)
 }
 
+/// Writes the stage's best-so-far checkpoint (replacing the previous best) with its
+/// validation metrics, then points `best` at it. `latest` is left alone.
+pub fn save_best(
+    run: &Path,
+    model: &Tvve,
+    optimizer: &[u8],
+    state: &TrainState,
+    metrics: &crate::validation::ValidationMetrics,
+) -> Result<PathBuf, TrainError> {
+    let name = format!("stage{}-best", state.stage);
+    let dir = run.join("checkpoints").join(&name);
+    fs::create_dir_all(&dir).map_err(|e| TrainError::io(&dir, e))?;
+    // Written first and removed from the pointer's view: a crash mid-way leaves `best` naming
+    // a folder whose files are complete or (for the newer ones) absent, which `pointed` rejects.
+    write_atomic(&dir.join("model.safetensors"), &model_bytes(model)?)?;
+    write_atomic(&dir.join("model.burnpack"), &model_record_bytes(model)?)?;
+    write_atomic(&dir.join("optimizer.burnpack"), optimizer)?;
+    let json = serde_json::to_vec_pretty(state).expect("TrainState serialises");
+    write_atomic(&dir.join("state.json"), &json)?;
+    let m = serde_json::to_vec_pretty(metrics).expect("metrics serialise");
+    write_atomic(&dir.join("validation.json"), &m)?;
+    write_atomic(&run.join("checkpoints").join("best"), name.as_bytes())?;
+    Ok(dir)
+}
+
+/// The validation metrics of stage `stage`'s best checkpoint, if it has one.
+pub fn read_best_metrics(
+    run: &Path,
+    stage: u8,
+) -> Result<Option<crate::validation::ValidationMetrics>, TrainError> {
+    let path = run
+        .join("checkpoints")
+        .join(format!("stage{stage}-best"))
+        .join("validation.json");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let bytes = fs::read(&path).map_err(|e| TrainError::io(&path, e))?;
+    serde_json::from_slice(&bytes)
+        .map(Some)
+        .map_err(|e| TrainError::Checkpoint(format!("{}: {e}", path.display())))
+}
+
+/// The checkpoint with the best validation metrics (of the newest stage that validated).
+pub fn best(run: &Path) -> Result<Option<PathBuf>, TrainError> {
+    pointed(run, "best")
+}
+
 /// The newest complete checkpoint of a run, if any.
 pub fn latest(run: &Path) -> Result<Option<PathBuf>, TrainError> {
-    let pointer = run.join("checkpoints").join("latest");
+    pointed(run, "latest")
+}
+
+fn pointed(run: &Path, pointer_name: &str) -> Result<Option<PathBuf>, TrainError> {
+    let pointer = run.join("checkpoints").join(pointer_name);
     if !pointer.is_file() {
         return Ok(None);
     }

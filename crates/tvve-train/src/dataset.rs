@@ -1,13 +1,19 @@
 //! Training data: keyframe samples of a dataset folder (either RLBench layout), their tasks and
-//! the word vocabulary of their instructions, task-uniform batches and the per-sample
-//! conversion into model inputs with RVT-2's augmentation (SE(3): +-12.5 % translation, +-45
-//! degrees yaw about the target; rgb noise). Every random choice is a function of (seed, step,
-//! slot), so a resumed run draws exactly the batches an uninterrupted one would.
+//! the word vocabulary of their instructions, the held-out validation split (whole episodes,
+//! so whole seeds), task-uniform batches and the per-sample conversion into model inputs with
+//! RVT-2's augmentation (SE(3): +-12.5 % translation, +-45 degrees yaw about the target; rgb
+//! noise). Samples keep the points of the bounds plus [`AUGMENTATION_MARGIN`]; the model crops
+//! to the bounds after the augmentation, as RVT-2 does, so augmented clouds have no empty wedges
+//! at the edges. Every random choice is a function of (seed, step, slot), so a resumed run draws
+//! exactly the batches an uninterrupted one would.
 
 use std::path::Path;
 
 use rayon::prelude::*;
-use tvve_data::{Episode, SampleOptions, TrainingSample, discover_episodes, episode_samples};
+use tvve_data::{
+    AUGMENTATION_MARGIN, Episode, EpisodeRef, SampleOptions, TrainingSample, discover_episodes,
+    episode_samples,
+};
 use tvve_geom::rotation::quat_to_bins;
 use tvve_geom::{Pose, Quaternion, SceneBounds, Se3Augmentation, SeededRng, WorldPoint};
 use tvve_model::pipeline::{ActionTarget, Language, Observation};
@@ -35,35 +41,59 @@ pub struct Dataset {
 impl Dataset {
     /// Every keyframe sample below `dir`.
     pub fn load(dir: &Path) -> Result<Self, TrainError> {
-        let data_err = |message: String| TrainError::Data {
-            path: dir.display().to_string(),
-            message,
+        let episodes = find_episodes(dir)?;
+        Self::from_samples(read_samples(dir, &episodes)?).map_err(|e| relabel(dir, e))
+    }
+
+    /// The samples below `dir` split into training and validation by whole episodes: per task,
+    /// the last `round(fraction x episodes)` episodes in folder order (at least one where a task
+    /// has 5 or more, none where it has fewer) are held out. An episode is one seed of the
+    /// simulator, so no validation scene is a training scene.
+    pub fn load_split(
+        dir: &Path,
+        fraction: f64,
+    ) -> Result<(Self, Vec<TrainingSample>), TrainError> {
+        if !(0.0..1.0).contains(&fraction) {
+            return Err(TrainError::Option {
+                option: "--val-fraction".into(),
+                message: format!("{fraction}: must be in [0, 1)"),
+            });
+        }
+        let episodes = find_episodes(dir)?;
+        let (train, val) = split_episodes(&episodes, fraction);
+        let data = Self::from_samples(read_samples(dir, &train)?).map_err(|e| relabel(dir, e))?;
+        let val = if val.is_empty() {
+            Vec::new()
+        } else {
+            read_samples(dir, &val)?
         };
-        if !dir.is_dir() {
-            return Err(data_err("not a folder".into()));
+        Ok((data, val))
+    }
+
+    /// Checks that validation samples come from scenes no training sample shows: the first
+    /// sample of every episode is fingerprinted (task and cloud), so a `--val` folder made
+    /// with the training seeds is refused.
+    pub fn check_disjoint(&self, val: &[TrainingSample]) -> Result<(), TrainError> {
+        let train: std::collections::HashSet<u64> = self
+            .samples
+            .iter()
+            .filter(|s| s.step == 0)
+            .map(fingerprint)
+            .collect();
+        match val
+            .iter()
+            .find(|s| s.step == 0 && train.contains(&fingerprint(s)))
+        {
+            Some(s) => Err(TrainError::Option {
+                option: "--val".into(),
+                message: format!(
+                    "a validation episode of task {} shows the same scene as a training episode \
+                     (same seed?); generate validation demos with another --seed range",
+                    s.task
+                ),
+            }),
+            None => Ok(()),
         }
-        let episodes = discover_episodes(dir)?;
-        if episodes.is_empty() {
-            return Err(data_err(
-                "no episodes (expected TASK/variationV/episodes/episodeN or TASK/all_variations/episodes/episodeN)".into(),
-            ));
-        }
-        let options = SampleOptions::default();
-        let per_episode: Vec<Vec<TrainingSample>> = episodes
-            .par_iter()
-            .map(|e| episode_samples(&Episode::open(&e.dir)?, &e.task, &options))
-            .collect::<Result<_, tvve_data::DataError>>()?;
-        let samples: Vec<TrainingSample> = per_episode.into_iter().flatten().collect();
-        if samples.is_empty() {
-            return Err(data_err(format!(
-                "{} episodes but no keyframes in any of them",
-                episodes.len()
-            )));
-        }
-        Self::from_samples(samples).map_err(|e| match e {
-            TrainError::Data { message, .. } => data_err(message),
-            other => other,
-        })
     }
 
     /// A dataset of given samples.
@@ -136,7 +166,30 @@ impl Dataset {
         augment: bool,
         seed: u64,
     ) -> Result<(Observation, ActionTarget), TrainError> {
-        let s = &self.samples[i];
+        self.inputs(&self.samples[i], config, bounds, augment, seed)
+    }
+
+    /// Model inputs of any sample (a validation one included), with this dataset's vocabulary
+    /// and task indices.
+    pub fn inputs(
+        &self,
+        s: &TrainingSample,
+        config: &ModelConfig,
+        bounds: &SceneBounds,
+        augment: bool,
+        seed: u64,
+    ) -> Result<(Observation, ActionTarget), TrainError> {
+        let task = self
+            .tasks
+            .binary_search(&s.task)
+            .map_err(|_| TrainError::Option {
+                option: "--val".into(),
+                message: format!(
+                    "task `{}` is not among the training tasks ({})",
+                    s.task,
+                    self.tasks.join(", ")
+                ),
+            })?;
         let mut rng = SeededRng::new(seed);
         let text = if s.instructions.is_empty() {
             ""
@@ -161,11 +214,12 @@ impl Dataset {
         }
         let t = pose.translation;
         let q: Quaternion = pose.rotation;
-        let task = self.tasks.binary_search(&s.task).expect("task listed");
+        let proprio =
+            config.proprioception(s.proprio[0] > 0.5, [s.proprio[1], s.proprio[2]], s.step);
         Ok((
             Observation {
                 cloud,
-                proprio: s.proprio.to_vec(),
+                proprio,
                 language: Language::Tokens {
                     ids: e.ids,
                     pad: e.pad,
@@ -206,6 +260,96 @@ impl Dataset {
             })
             .collect::<Result<_, _>>()?;
         Ok(pairs.into_iter().unzip())
+    }
+}
+
+fn find_episodes(dir: &Path) -> Result<Vec<EpisodeRef>, TrainError> {
+    if !dir.is_dir() {
+        return Err(data_error(dir, "not a folder".into()));
+    }
+    let episodes = discover_episodes(dir)?;
+    if episodes.is_empty() {
+        return Err(data_error(
+            dir,
+            "no episodes (expected TASK/variationV/episodes/episodeN or TASK/all_variations/episodes/episodeN)".into(),
+        ));
+    }
+    Ok(episodes)
+}
+
+/// Keyframe samples of `episodes`, cropped to the RLBench bounds plus the augmentation margin.
+fn read_samples(dir: &Path, episodes: &[EpisodeRef]) -> Result<Vec<TrainingSample>, TrainError> {
+    let options = SampleOptions {
+        bounds: SampleOptions::default()
+            .bounds
+            .expanded(AUGMENTATION_MARGIN),
+        ..SampleOptions::default()
+    };
+    let per_episode: Vec<Vec<TrainingSample>> = episodes
+        .par_iter()
+        .map(|e| episode_samples(&Episode::open(&e.dir)?, &e.task, &options))
+        .collect::<Result<_, tvve_data::DataError>>()?;
+    let samples: Vec<TrainingSample> = per_episode.into_iter().flatten().collect();
+    if samples.is_empty() {
+        return Err(data_error(
+            dir,
+            format!(
+                "{} episodes but no keyframes in any of them",
+                episodes.len()
+            ),
+        ));
+    }
+    Ok(samples)
+}
+
+/// Per task (episodes in folder order), the last `round(fraction x n)` held out, at least one
+/// where the task has 5 or more episodes and `fraction > 0`.
+pub fn split_episodes(
+    episodes: &[EpisodeRef],
+    fraction: f64,
+) -> (Vec<EpisodeRef>, Vec<EpisodeRef>) {
+    let mut tasks: Vec<&str> = episodes.iter().map(|e| e.task.as_str()).collect();
+    tasks.sort();
+    tasks.dedup();
+    let (mut train, mut val) = (Vec::new(), Vec::new());
+    for task in tasks {
+        let of_task: Vec<&EpisodeRef> = episodes.iter().filter(|e| e.task == task).collect();
+        let n = of_task.len();
+        let mut held = (fraction * n as f64).round() as usize;
+        if fraction > 0.0 && n >= 5 {
+            held = held.max(1);
+        }
+        let held = held.min(n.saturating_sub(1));
+        train.extend(of_task[..n - held].iter().map(|e| (*e).clone()));
+        val.extend(of_task[n - held..].iter().map(|e| (*e).clone()));
+    }
+    (train, val)
+}
+
+/// A hash of a sample's task and cloud (for the disjointness check).
+fn fingerprint(s: &TrainingSample) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    s.task.hash(&mut h);
+    s.cloud.len().hash(&mut h);
+    // Every point: the first rows of a camera often see only the (identical) background.
+    for p in s.cloud.xyz() {
+        p.map(f32::to_bits).hash(&mut h);
+    }
+    h.finish()
+}
+
+fn data_error(dir: &Path, message: String) -> TrainError {
+    TrainError::Data {
+        path: dir.display().to_string(),
+        message,
+    }
+}
+
+fn relabel(dir: &Path, e: TrainError) -> TrainError {
+    match e {
+        TrainError::Data { message, .. } => data_error(dir, message),
+        other => other,
     }
 }
 

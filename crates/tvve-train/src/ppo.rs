@@ -32,8 +32,8 @@ pub struct PpoOptions {
     pub rounds: usize,
     /// Samples per round.
     pub batch: usize,
-    /// Learning rate per sample (official pure PPO: 2e-6; x batch).
-    pub lr_per_sample: f64,
+    /// Learning rate per optimizer step (the official pure PPO's 2e-6 per sample x 192).
+    pub lr: f64,
     /// Seed of every random choice.
     pub seed: u64,
     /// Batches kept for updates (official 5).
@@ -64,7 +64,7 @@ impl PpoOptions {
         PpoOptions {
             rounds,
             batch,
-            lr_per_sample: 2e-6,
+            lr: crate::schedule::PPO_LR,
             seed: 0,
             buffer: 5,
             epochs: 3,
@@ -132,7 +132,7 @@ pub fn train_ppo(
             burn::optim::grad_clipping::GradientClippingConfig::Norm(options.max_grad_norm),
         ))
         .init();
-    let lr = options.lr_per_sample * options.batch as f64;
+    let lr = options.lr;
     let mut rewards = RewardModel {
         weights: options.weights,
         ..RewardModel::default()
@@ -157,6 +157,7 @@ pub fn train_ppo(
             zoom_noise: true,
             seed,
             bounds: options.bounds,
+            teacher_noise: false,
         };
         let reference = shadow.losses(config, &obs, &targets, &fixed)?;
         let sampled = StepOptions {

@@ -13,6 +13,31 @@ use tvve_model::text::Vocabulary;
 
 use crate::{TrainError, checkpoint};
 
+/// Which checkpoint of a run to load.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CheckpointChoice {
+    /// The newest (`checkpoints/latest`).
+    #[default]
+    Latest,
+    /// The best by held-out validation (`checkpoints/best`).
+    Best,
+}
+
+impl std::str::FromStr for CheckpointChoice {
+    type Err = TrainError;
+
+    fn from_str(s: &str) -> Result<Self, TrainError> {
+        match s {
+            "latest" => Ok(CheckpointChoice::Latest),
+            "best" => Ok(CheckpointChoice::Best),
+            other => Err(TrainError::Option {
+                option: "--checkpoint".into(),
+                message: format!("`{other}`: expected latest or best"),
+            }),
+        }
+    }
+}
+
 /// A run ready to act.
 pub struct TrainedRun {
     /// The run folder.
@@ -32,6 +57,15 @@ pub struct TrainedRun {
 impl TrainedRun {
     /// Loads `dir`'s config, vocabulary, tasks and latest checkpoint on `device`.
     pub fn load(dir: &Path, device: &Device) -> Result<Self, TrainError> {
+        Self::load_checkpoint(dir, device, CheckpointChoice::Latest)
+    }
+
+    /// Loads `dir` with the weights of the chosen checkpoint.
+    pub fn load_checkpoint(
+        dir: &Path,
+        device: &Device,
+        choice: CheckpointChoice,
+    ) -> Result<Self, TrainError> {
         let missing = |what: &str| TrainError::Data {
             path: dir.join(what).display().to_string(),
             message: "missing: is this a run folder written by `tvve train`?".into(),
@@ -49,7 +83,16 @@ impl TrainedRun {
         let config = ModelConfig::from_toml_file(&config_path)?;
         let vocabulary: Vocabulary = read_json(&dir.join("vocabulary.json"))?;
         let tasks: Vec<String> = read_json(&dir.join("tasks.json"))?;
-        let checkpoint = checkpoint::latest(dir)?.ok_or_else(|| missing("checkpoints/latest"))?;
+        let checkpoint = match choice {
+            CheckpointChoice::Latest => {
+                checkpoint::latest(dir)?.ok_or_else(|| missing("checkpoints/latest"))?
+            }
+            CheckpointChoice::Best => checkpoint::best(dir)?.ok_or_else(|| TrainError::Data {
+                path: dir.join("checkpoints/best").display().to_string(),
+                message: "missing: the run was trained without validation (--val-fraction 0)"
+                    .into(),
+            })?,
+        };
         let model = Tvve::new(&config, vocabulary.len(), device);
         let model = checkpoint::load_model_record(
             model,
@@ -81,21 +124,27 @@ impl TrainedRun {
             })
     }
 
-    /// The model's inputs for a fused world cloud (cropping is the pipeline's), the gripper state
-    /// and an instruction of task `task`.
+    /// The model's inputs for a fused world cloud (cropping is the pipeline's), the gripper state,
+    /// an instruction of task `task` and the policy step (0 for the first action of an episode;
+    /// the time input of configs with `proprio_time`).
     pub fn observation(
         &self,
         cloud: PointCloud<World>,
         gripper: GripperState,
         instruction: &str,
         task: usize,
+        step: usize,
     ) -> Observation {
         let e = self
             .vocabulary
             .encode(instruction, self.config.text.max_tokens);
         Observation {
             cloud,
-            proprio: gripper.proprio().to_vec(),
+            proprio: self.config.proprioception(
+                gripper.open,
+                gripper.fingers.map(|f| f as f32),
+                step,
+            ),
             language: Language::Tokens {
                 ids: e.ids,
                 pad: e.pad,
@@ -121,17 +170,6 @@ pub struct GripperState {
     pub open: bool,
     /// The two finger joint positions (m); Panda: 0.04 each when fully open.
     pub fingers: [f64; 2],
-}
-
-impl GripperState {
-    /// `[gripper_open, finger 0, finger 1]`, the layout of [`tvve_data::TrainingSample::proprio`].
-    pub fn proprio(&self) -> [f32; 3] {
-        [
-            self.open as u8 as f32,
-            self.fingers[0] as f32,
-            self.fingers[1] as f32,
-        ]
-    }
 }
 
 /// Writes the files that make `dir` a run folder [`TrainedRun::load`] can read: the config,

@@ -1,13 +1,16 @@
 //! The supervised stages: stage 1 (fixed views, everything but MVEP learns) and stage 3 (MVEP's
 //! deterministic views, MVEP frozen), with LAMB (weight decay 1e-4), warm-up + cosine, zoom
-//! noise and augmentation, checkpoints every N steps and at the end, and exact resume.
+//! noise, augmentation and teacher-forcing noise, held-out validation every N steps (the best
+//! checkpoint kept beside the latest), checkpoints every N steps and at the end, exact resume.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use burn::module::Module;
 use burn::optim::{GradientsParams, LambConfig};
 use serde_json::json;
+use tvve_data::TrainingSample;
 use tvve_geom::SceneBounds;
 use tvve_model::ModelConfig;
 use tvve_model::pipeline::{StepOptions, Tvve, ViewSource};
@@ -16,7 +19,8 @@ use crate::TrainError;
 use crate::checkpoint::{self, TrainState};
 use crate::dataset::{Dataset, mix};
 use crate::metrics::{MetricsWriter, routing_json};
-use crate::schedule::LrSchedule;
+use crate::schedule::{LrSchedule, STAGE1_LR, STAGE3_LR};
+use crate::validation::{ValidationMetrics, validate};
 
 /// Which supervised stage.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,8 +50,8 @@ pub struct TrainOptions {
     pub steps: usize,
     /// Samples per step.
     pub batch: usize,
-    /// Learning rate per sample (x batch = peak; official stage 1: 1.25e-5).
-    pub lr_per_sample: f64,
+    /// Peak learning rate per optimizer step, whatever the batch (see [`crate::schedule`]).
+    pub lr: f64,
     /// LAMB weight decay (1e-4).
     pub weight_decay: f64,
     /// Seed of every random choice.
@@ -61,22 +65,50 @@ pub struct TrainOptions {
     /// Stop after this many steps as if interrupted (the schedule still spans `steps`); for
     /// time-boxed runs and the resume test.
     pub stop_at: Option<usize>,
+    /// Held-out validation, if any.
+    pub validation: Option<Validation>,
+}
+
+/// Held-out samples and how often to evaluate them.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    /// Samples from episodes no training sample comes from.
+    pub samples: Arc<Vec<TrainingSample>>,
+    /// Evaluate every this many steps (and at the end of the run).
+    pub every: usize,
 }
 
 impl TrainOptions {
-    /// Defaults of the official stage 1, for `steps` steps of batch `batch`.
+    /// Stage-1 defaults for `steps` steps of batch `batch`.
     pub fn stage1(steps: usize, batch: usize) -> Self {
         TrainOptions {
             stage: Stage::FixedViews,
             steps,
             batch,
-            lr_per_sample: 1.25e-5,
+            lr: STAGE1_LR,
             weight_decay: 1e-4,
             seed: 0,
             checkpoint_every: 500,
             augment: true,
             bounds: SceneBounds::RLBENCH,
             stop_at: None,
+            validation: None,
+        }
+    }
+
+    /// Stage-3 defaults for `steps` steps of batch `batch`.
+    pub fn stage3(steps: usize, batch: usize) -> Self {
+        TrainOptions {
+            stage: Stage::FineTune,
+            lr: STAGE3_LR,
+            ..Self::stage1(steps, batch)
+        }
+    }
+
+    fn views(&self) -> ViewSource {
+        match self.stage {
+            Stage::FixedViews => ViewSource::Fixed,
+            Stage::FineTune => ViewSource::Learned,
         }
     }
 }
@@ -94,6 +126,8 @@ pub struct StepReport {
     pub components: Vec<(&'static str, f64)>,
     /// Learning rate used.
     pub lr: f64,
+    /// The validation done after this step, if any.
+    pub validation: Option<ValidationMetrics>,
 }
 
 /// Runs (or resumes) a supervised stage on `model` (created on an autodiff device), writing
@@ -145,7 +179,12 @@ pub fn train_supervised(
             start = state.step;
         }
     }
-    let schedule = LrSchedule::new(options.lr_per_sample, options.batch, options.steps);
+    let schedule = LrSchedule::new(options.lr, options.steps);
+    let mut best = if resume {
+        checkpoint::read_best_metrics(run, stage)?
+    } else {
+        None
+    };
     let mut metrics = MetricsWriter::append(&run.join("metrics.jsonl"))?;
     let mut last = None;
     let end = options.stop_at.unwrap_or(options.steps).min(options.steps);
@@ -160,14 +199,12 @@ pub fn train_supervised(
             step,
         )?;
         let step_options = StepOptions {
-            views: match options.stage {
-                Stage::FixedViews => ViewSource::Fixed,
-                Stage::FineTune => ViewSource::Learned,
-            },
+            views: options.views(),
             sample_views: false,
             zoom_noise: true,
             seed: mix(options.seed, step as u64, u64::MAX),
             bounds: options.bounds,
+            teacher_noise: true,
         };
         let out = model.losses(config, &obs, &targets, &step_options)?;
         let components = out.losses.means();
@@ -199,15 +236,48 @@ pub fn train_supervised(
             record[*name] = json!(value);
         }
         metrics.write(&record)?;
+        let done = step + 1;
+        let validation = match &options.validation {
+            Some(v) if done % v.every.max(1) == 0 || done == end => {
+                let t = Instant::now();
+                let m = validate(
+                    &model,
+                    config,
+                    data,
+                    &v.samples,
+                    &options.bounds,
+                    options.views(),
+                )?;
+                let mut line = json!({
+                    "stage": stage,
+                    "step": step,
+                    "kind": "validation",
+                    "seconds": t.elapsed().as_secs_f64(),
+                });
+                if let serde_json::Value::Object(fields) = json!(m) {
+                    for (k, v) in fields {
+                        line[format!("val_{k}")] = v;
+                    }
+                }
+                metrics.write(&line)?;
+                Some(m)
+            }
+            _ => None,
+        };
         on_step(&StepReport {
-            done: step + 1,
+            done,
             total: options.steps,
             loss,
             components,
             lr,
+            validation: validation.clone(),
         });
-        let done = step + 1;
-        if done % options.checkpoint_every.max(1) == 0 || done == end {
+        let improved = match (&validation, &best) {
+            (Some(m), Some(b)) => m.better_than(b),
+            (Some(_), None) => true,
+            _ => false,
+        };
+        if done % options.checkpoint_every.max(1) == 0 || done == end || improved {
             let bytes = optim
                 .into_bytes()
                 .map_err(|e| TrainError::Checkpoint(format!("optimizer state: {e}")))?;
@@ -217,7 +287,14 @@ pub fn train_supervised(
                 seed: options.seed,
                 total_steps: options.steps,
             };
-            last = Some(checkpoint::save(run, &model, &bytes[..], &state)?);
+            if improved {
+                let m = validation.expect("improved implies a validation");
+                checkpoint::save_best(run, &model, &bytes[..], &state, &m)?;
+                best = Some(m);
+            }
+            if done % options.checkpoint_every.max(1) == 0 || done == end {
+                last = Some(checkpoint::save(run, &model, &bytes[..], &state)?);
+            }
         }
     }
     let last = match last {

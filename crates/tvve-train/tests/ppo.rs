@@ -27,7 +27,7 @@ fn ppo_changes_only_mvep() {
     let mvep_before = parameter_values(&model.mvep);
     let run = temp_run("only");
     let options = PpoOptions {
-        lr_per_sample: 1e-3,
+        lr: 3e-3,
         buffer: 2,
         epochs: 1,
         augment: false,
@@ -57,7 +57,7 @@ fn ppo_raises_a_reward_whose_best_views_are_known() {
     let data = dataset();
     let run = temp_run("toy");
     let options = PpoOptions {
-        lr_per_sample: 2e-3,
+        lr: 8e-3,
         entropy_coef: 0.0,
         weights: [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
         augment: false,

@@ -16,7 +16,7 @@ fn temp_run(name: &str) -> std::path::PathBuf {
 
 fn options(steps: usize) -> TrainOptions {
     TrainOptions {
-        lr_per_sample: 5e-4,
+        lr: 2e-3,
         checkpoint_every: 5,
         seed: 3,
         ..TrainOptions::stage1(steps, 4)

@@ -60,8 +60,8 @@ pub struct PlotArgs {
 
 #[derive(Debug, Clone, Args)]
 pub struct TrainArgs {
-    /// `small`, `paper`, `tiny` (32² views, for smoke runs) or a TOML file (copy
-    /// crates/tvve-model/configs/*.toml).
+    /// `quick` (64² views, the quickstart's), `small` (112²), `paper` (224²), `tiny` (32², for
+    /// smoke runs) or a TOML file (copy crates/tvve-model/configs/*.toml).
     #[arg(long, default_value = "small")]
     pub config: String,
     /// Dataset folder (either RLBench layout, e.g. from `tvve sim gen`).
@@ -78,11 +78,15 @@ pub struct TrainArgs {
     /// Steps of the stage (stage 2: collection rounds).
     #[arg(long, default_value_t = 1000)]
     pub steps: usize,
-    /// Samples per step.
-    #[arg(long, default_value_t = 8)]
+    /// Samples per step. At a fixed wall time batch 4 beat batch 16 in the sweep (more steps
+    /// for the same samples; docs/learning.md).
+    #[arg(long, default_value_t = 4)]
     pub batch: usize,
-    /// Learning rate per sample (peak = this x batch). Default: the official 1.25e-5 for
-    /// stages 1 and 3, 2e-6 for stage 2.
+    /// Peak learning rate per optimizer step (LAMB), the same whatever --batch: it is not
+    /// multiplied by the batch size. Warm-up over the first tenth of the steps (at most 2000),
+    /// then cosine to a hundredth. Default: 2.4e-3 for stage 1 (RVT-2's 1.25e-5 per sample x
+    /// its batch 192) for stages 1 and 3, 1.6e-3 (constant) for stage 2's PPO. docs/learning.md
+    /// has the sweep behind these.
     #[arg(long)]
     pub lr: Option<f64>,
     /// Seed of every random choice.
@@ -94,6 +98,22 @@ pub struct TrainArgs {
     /// Turn off SE(3) and rgb augmentation.
     #[arg(long)]
     pub no_augment: bool,
+    /// Held-out validation episodes (a dataset folder made from other seeds, e.g. `tvve sim
+    /// gen --seed 100000`). Without it, --val-fraction of each task's episodes are held out.
+    #[arg(long)]
+    pub val: Option<std::path::PathBuf>,
+    /// Share of each task's episodes held out for validation when --val is not given (the last
+    /// ones in folder order; at least one of a task with 5 or more). 0 turns validation off.
+    #[arg(long, default_value_t = 0.1)]
+    pub val_fraction: f64,
+    /// Validate every N steps (and at the end); 0 picks a tenth of the run. The best
+    /// checkpoint by validation is kept as RUN/checkpoints/best (`tvve eval --checkpoint best`).
+    #[arg(long, default_value_t = 0)]
+    pub val_every: usize,
+    /// At most this many validation samples (spread evenly over the held-out ones); each costs
+    /// one inference step per validation.
+    #[arg(long, default_value_t = 48)]
+    pub val_max: usize,
     /// Continue from RUN's latest checkpoint.
     #[arg(long)]
     pub resume: bool,

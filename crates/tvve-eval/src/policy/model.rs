@@ -197,7 +197,7 @@ impl Policy for ModelPolicy {
         let point_cloud = start.elapsed().as_secs_f64() * 1e3;
         let observation =
             self.run
-                .observation(cloud, gripper_state(&frame), &spec.instruction, task);
+                .observation(cloud, gripper_state(&frame), &spec.instruction, task, step);
         let options = StepOptions {
             views: self.views,
             seed: SeededRng::derive_seed(spec.seed, step as u64, 1),

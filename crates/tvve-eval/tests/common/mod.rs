@@ -34,6 +34,7 @@ pub fn tiny_run(dir: &Path) {
             instructions: vec![format!("{} red", TASKS[i % 2].replace('_', " "))],
             frame: 0,
             keyframe: 1,
+            step: 0,
             cloud: tvve_render::scene::tabletop_cloud(i as u64, 32).unwrap(),
             proprio: [1.0, 0.04, 0.04],
             action: TargetAction {

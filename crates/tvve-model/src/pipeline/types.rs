@@ -35,6 +35,8 @@ pub struct StepOptions {
     pub seed: u64,
     /// Scene bounds the cloud is cropped to and normalised by.
     pub bounds: SceneBounds,
+    /// Teacher forcing with rotation-bin noise (`head.teacher_noise_bins`); training only.
+    pub teacher_noise: bool,
 }
 
 impl StepOptions {
@@ -46,6 +48,7 @@ impl StepOptions {
             zoom_noise: true,
             seed,
             bounds,
+            teacher_noise: true,
         }
     }
 
@@ -57,6 +60,7 @@ impl StepOptions {
             zoom_noise: false,
             seed: 0,
             bounds,
+            teacher_noise: false,
         }
     }
 }
@@ -78,6 +82,8 @@ pub struct LossTerms {
     pub moe: Tensor<1>,
     /// The floor of `coarse + fine`: the entropy of their soft targets (constant).
     pub heatmap_floor: Tensor<1>,
+    /// The floor of `coarse` alone (the part of `heatmap_floor` from stage 1).
+    pub coarse_floor: Tensor<1>,
 }
 
 impl LossTerms {

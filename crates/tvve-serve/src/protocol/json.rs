@@ -80,7 +80,10 @@ mod tests {
         assert_eq!(r.cameras[0].intrinsics[0], [1.0, 0.0, 1.0]);
         assert_eq!(r.cameras[0].extrinsics[3], [0.0, 0.0, 0.0, 1.0]);
         assert_eq!(r.seed, 0);
+        assert_eq!(r.step, 0, "the policy step defaults to the first");
         assert!(r.task.is_none());
+        let with_step = request(CAMERA).replace(r#""instruction""#, r#""step": 3, "instruction""#);
+        assert_eq!(decode_json(with_step.as_bytes()).unwrap().step, 3);
     }
 
     #[test]

@@ -22,6 +22,8 @@ pub struct ActRequest {
     pub views: ViewSource,
     /// Seed of the step (default 0).
     pub seed: u64,
+    /// The episode's policy step (default 0).
+    pub step: usize,
 }
 
 /// One camera of a request.
@@ -84,6 +86,7 @@ impl WireRequest {
                 Views::Random => ViewSource::Random,
             },
             seed: self.seed.unwrap_or(0),
+            step: self.step.unwrap_or(0),
         })
     }
 }

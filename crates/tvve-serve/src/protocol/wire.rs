@@ -31,6 +31,10 @@ pub struct WireRequest {
     /// Seed of the step's random choices (random views, FPS); 0 when absent.
     #[serde(default)]
     pub seed: Option<u64>,
+    /// The policy step of the episode (0 for its first action); the time input of runs
+    /// trained with `proprio_time`, ignored by others. 0 when absent.
+    #[serde(default)]
+    pub step: Option<usize>,
 }
 
 /// One camera's images and calibration.

@@ -39,6 +39,7 @@ fn request() -> ActRequest {
         task: None,
         views: ViewSource::Learned,
         seed: 0,
+        step: 0,
     }
 }
 

@@ -1,7 +1,8 @@
 //! PNG plots of a run, from its `metrics.jsonl`: `losses.png` (one panel per loss component of
 //! the supervised stages), `rewards.png` (stage 2's reward components, raw) and `routing.png`
 //! (task x expert usage of MVT-2's TaskMoE over the supervised steps, like the paper's routing
-//! figure). Each panel has its own y range, printed at its corners.
+//! figure) and `validation.png` (held-out errors at each validation: millimetres, degrees,
+//! accuracies). Each panel has its own y range, printed at its corners.
 
 pub mod canvas;
 
@@ -32,7 +33,14 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, TrainError> {
             message: format!("not JSON lines: {e}"),
         })?;
     let mut written = Vec::new();
-    let supervised: Vec<&Value> = records.iter().filter(|r| r["stage"] != 2).collect();
+    let validation: Vec<&Value> = records
+        .iter()
+        .filter(|r| r["kind"] == "validation")
+        .collect();
+    let supervised: Vec<&Value> = records
+        .iter()
+        .filter(|r| r["stage"] != 2 && r["kind"] != "validation")
+        .collect();
     let ppo: Vec<&Value> = records.iter().filter(|r| r["stage"] == 2).collect();
     let loss_names = [
         "loss",
@@ -59,6 +67,26 @@ pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, TrainError> {
     ];
     if let Some(c) = panels("STAGE 2 REWARDS BY ROUND (RAW)", &ppo, &reward_names) {
         let out = run.join("rewards.png");
+        c.save(&out)?;
+        written.push(out);
+    }
+    let val_names = [
+        "val_action_ok",
+        "val_final_mm_median",
+        "val_final_mm_p90",
+        "val_stage1_mm_median",
+        "val_rotation_exact",
+        "val_gripper_accuracy",
+        "val_collision_accuracy",
+        "val_coarse_excess",
+        "val_fine_excess",
+    ];
+    if let Some(c) = panels(
+        "HELD-OUT VALIDATION BY CHECK (MM, SHARES, NATS)",
+        &validation,
+        &val_names,
+    ) {
+        let out = run.join("validation.png");
         c.save(&out)?;
         written.push(out);
     }
@@ -225,13 +253,21 @@ mod tests {
         }
         lines +=
             "{\"stage\":2,\"step\":0,\"reward\":0.1}\n{\"stage\":2,\"step\":1,\"reward\":0.3}\n";
+        for (step, mm) in [(2, 80.0), (4, 40.0)] {
+            lines += &format!(
+                "{{\"stage\":1,\"step\":{step},\"kind\":\"validation\",\"val_final_mm_median\":{mm}}}\n"
+            );
+        }
         std::fs::write(run.join("metrics.jsonl"), lines).unwrap();
         let written = plot_run(&run).unwrap();
         let names: Vec<String> = written
             .iter()
             .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
             .collect();
-        assert_eq!(names, ["losses.png", "rewards.png", "routing.png"]);
+        assert_eq!(
+            names,
+            ["losses.png", "rewards.png", "validation.png", "routing.png"]
+        );
         for p in &written {
             assert!(std::fs::metadata(p).unwrap().len() > 100);
         }

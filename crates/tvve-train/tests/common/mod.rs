@@ -25,6 +25,7 @@ pub fn dataset() -> Dataset {
             instructions: vec![format!("{} number {i}", tasks[i % 2].replace('_', " "))],
             frame: 0,
             keyframe: 1,
+            step: 0,
             cloud: tvve_render::scene::tabletop_cloud(i as u64, 32).unwrap(),
             proprio: [1.0, 0.04, 0.04],
             action: TargetAction {

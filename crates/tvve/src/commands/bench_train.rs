@@ -30,6 +30,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
                 instructions: vec![format!("{} please", tasks[i % 3].replace('_', " "))],
                 frame: 0,
                 keyframe: 1,
+                step: 0,
                 cloud: tabletop_cloud(i as u64, 128)?,
                 proprio: [1.0, 0.04, 0.04],
                 action: TargetAction {

@@ -24,9 +24,14 @@ const TRACE_ROWS: usize = 6;
 
 #[derive(Debug, Clone, Args)]
 pub struct EvalArgs {
-    /// Run folder written by `tvve train` (its latest checkpoint is evaluated).
+    /// Run folder written by `tvve train` (its latest checkpoint is evaluated, or see
+    /// --checkpoint).
     #[arg(long, required_unless_present_any = ["policy", "compare"])]
     pub run: Option<PathBuf>,
+    /// Which checkpoint of each run: `latest`, or `best` by held-out validation
+    /// (RUN/checkpoints/best, written when training validated).
+    #[arg(long, default_value = "latest")]
+    pub checkpoint: String,
     /// Evaluate a baseline instead of a run: `expert` (the scripted expert) or `random`.
     #[arg(long)]
     pub policy: Option<String>,
@@ -109,7 +114,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             entries.extend(read_entries(source)?);
             continue;
         }
-        let run = TrainedRun::load(source, &Device::flex())
+        let choice = args.checkpoint.parse()?;
+        let run = TrainedRun::load_checkpoint(source, &Device::flex(), choice)
             .with_context(|| format!("loading run {}", source.display()))?;
         eprintln!(
             "run {}: checkpoint {}",

@@ -23,14 +23,19 @@ pub struct QuickstartArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "reach_target,push_buttons,close_drawer"
+        default_value = "reach_target,close_drawer,open_drawer"
     )]
     pub tasks: Vec<String>,
-    /// Expert demos per task.
-    #[arg(long, default_value_t = 20)]
+    /// Expert demos per task (the last 10 % are held out for validation).
+    #[arg(long, default_value_t = 25)]
     pub demos: usize,
-    /// Stage-1 steps (stage 2 runs a sixth as many rounds, stage 3 a third as many steps).
-    #[arg(long, default_value_t = 150)]
+    /// Model preset or TOML file (`quick`: the small architecture at 64² views, 5x cheaper
+    /// per step than `small`; docs/learning.md).
+    #[arg(long, default_value = "quick")]
+    pub config: String,
+    /// Stage-1 steps of batch 4 (stage 2 runs a hundredth as many PPO rounds, at least 2;
+    /// stage 3 a sixth as many steps).
+    #[arg(long, default_value_t = 1200)]
     pub steps: usize,
     /// Evaluation episodes per task (one repeat).
     #[arg(long, default_value_t = 5)]
@@ -70,28 +75,33 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
             perturb: Vec::new(),
         })?;
     }
-    let stage = |stage: &str, steps: usize, lr: f64| TrainArgs {
-        config: "small".into(),
+    let stage = |stage: &str, steps: usize| TrainArgs {
+        config: args.config.clone(),
         data: data.clone(),
         out: run_dir.clone(),
         stage: stage.into(),
         steps,
         batch: 4,
-        lr: Some(lr),
+        lr: None,
         seed: args.seed,
         checkpoint_every: steps.max(1),
         no_augment: false,
         resume: false,
+        val: None,
+        val_fraction: 0.1,
+        val_every: 0,
+        val_max: 24,
     };
     phase(2, "stage 1: fixed views");
-    train(&stage("1", args.steps, 1e-4))?;
+    train(&stage("1", args.steps))?;
     phase(3, "stage 2: PPO on the view policy");
-    train(&stage("2", (args.steps / 6).max(2), 2e-6))?;
+    train(&stage("2", (args.steps / 100).max(2)))?;
     phase(4, "stage 3: fine-tune with the learned views");
-    train(&stage("3", (args.steps / 3).max(2), 5e-5))?;
+    train(&stage("3", (args.steps / 6).max(2)))?;
     phase(5, "closed-loop evaluation: learned vs fixed views");
     eval(&EvalArgs {
         run: Some(run_dir.clone()),
+        checkpoint: "latest".into(),
         policy: None,
         tasks: args.tasks.clone(),
         episodes: args.episodes,
@@ -106,6 +116,13 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
         noise_mm: None,
         noise_deg: None,
     })?;
+    // The held-out errors beside the success table: what the policy gets wrong, in mm and deg.
+    let table = tvve_train::validation::validation_table(
+        &tvve_train::validation::last_validations(&run_dir)?,
+    );
+    eprintln!("\nheld-out validation (episodes no demo of training comes from):\n{table}");
+    std::fs::write(report.join("validation.md"), &table)
+        .with_context(|| format!("writing {}", report.join("validation.md").display()))?;
     eprintln!(
         "\nquickstart done in {:.1} min: report {}",
         start.elapsed().as_secs_f64() / 60.0,

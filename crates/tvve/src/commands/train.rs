@@ -1,17 +1,21 @@
-//! `tvve train`: loads the dataset, writes the run's config and vocabulary, and runs a stage
-//! (1 and 3 supervised, 2 PPO) with a progress bar (ETA and current losses or rewards).
+//! `tvve train`: loads the dataset (and its held-out validation episodes), writes the run's
+//! config and vocabulary, and runs a stage (1 and 3 supervised, 2 PPO) with a progress bar
+//! (ETA, current losses or rewards, the last validation errors).
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use burn::tensor::Device;
 use indicatif::{ProgressBar, ProgressStyle};
+use tvve_data::TrainingSample;
 use tvve_model::ModelConfig;
 use tvve_model::pipeline::Tvve;
 use tvve_train::checkpoint;
 use tvve_train::dataset::Dataset;
 use tvve_train::ppo::{PpoOptions, train_ppo};
-use tvve_train::train::{Stage, TrainOptions, train_supervised};
+use tvve_train::train::{Stage, TrainOptions, Validation, train_supervised};
+use tvve_train::validation::subset;
 
 use crate::cli::TrainArgs;
 
@@ -34,22 +38,41 @@ pub fn run(args: &TrainArgs) -> Result<()> {
 }
 
 fn run_supervised(args: &TrainArgs, stage: Stage) -> Result<()> {
-    let (config, data) = load(args)?;
+    let (config, data, val) = load(args)?;
     let device = Device::flex().autodiff();
     device.seed(args.seed);
     let mut model = Tvve::new(&config, data.vocabulary.len(), &device);
     if stage == Stage::FineTune && !args.resume {
         model = from_latest(&args.out, model, "stage 3")?;
     }
+    let defaults = match stage {
+        Stage::FixedViews => TrainOptions::stage1(args.steps, args.batch),
+        Stage::FineTune => TrainOptions::stage3(args.steps, args.batch),
+    };
+    let validation = (!val.is_empty()).then(|| Validation {
+        samples: Arc::new(subset(&val, args.val_max)),
+        every: match args.val_every {
+            0 => (args.steps / 10).max(1),
+            n => n,
+        },
+    });
     let options = TrainOptions {
-        stage,
-        lr_per_sample: args.lr.unwrap_or(1.25e-5),
+        lr: args.lr.unwrap_or(defaults.lr),
         seed: args.seed,
         checkpoint_every: args.checkpoint_every,
         augment: !args.no_augment,
-        ..TrainOptions::stage1(args.steps, args.batch)
+        validation,
+        ..defaults
     };
+    eprintln!(
+        "stage {}: {} steps of batch {}, peak lr {:.2e} per step",
+        stage.number(),
+        args.steps,
+        args.batch,
+        options.lr
+    );
     let bar = bar(args.steps);
+    let mut last_val = String::new();
     let (_, last) = train_supervised(
         &args.out,
         &config,
@@ -59,13 +82,23 @@ fn run_supervised(args: &TrainArgs, stage: Stage) -> Result<()> {
         args.resume,
         |r| {
             bar.set_position(r.done as u64);
+            if let Some(v) = &r.validation {
+                last_val = v.summary();
+                let line = format!("step {}: {last_val}", r.done);
+                // A hidden bar (stderr not a terminal: logs, nohup) prints nothing itself.
+                if bar.is_hidden() {
+                    eprintln!("{line}");
+                } else {
+                    bar.println(line);
+                }
+            }
             let parts: Vec<String> = r
                 .components
                 .iter()
                 .map(|(n, v)| format!("{n} {v:.2}"))
                 .collect();
             bar.set_message(format!(
-                "loss {:.3} ({}) lr {:.2e}",
+                "loss {:.3} ({}) lr {:.2e} | {last_val}",
                 r.loss,
                 parts.join(", "),
                 r.lr
@@ -74,6 +107,9 @@ fn run_supervised(args: &TrainArgs, stage: Stage) -> Result<()> {
     )?;
     bar.finish();
     eprintln!("checkpoint: {}", last.display());
+    if let Some(best) = checkpoint::best(&args.out)? {
+        eprintln!("best by validation: {}", best.display());
+    }
     eprintln!("metrics: {}", args.out.join("metrics.jsonl").display());
     plot(&args.out)
 }
@@ -86,21 +122,41 @@ pub fn plot(run: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
-/// Loads the config and data and writes the run's config, vocabulary and task list.
-fn load(args: &TrainArgs) -> Result<(ModelConfig, Dataset)> {
+/// Loads the config, the training data and the validation samples, and writes the run's
+/// config, vocabulary and task list.
+fn load(args: &TrainArgs) -> Result<(ModelConfig, Dataset, Vec<TrainingSample>)> {
     let config = ModelConfig::resolve(&args.config)?;
     eprintln!("loading {} ...", args.data.display());
-    let data = Dataset::load(&args.data)?;
+    let (data, val) = match &args.val {
+        Some(dir) => {
+            let data = Dataset::load(&args.data)?;
+            let val = Dataset::load(dir)
+                .with_context(|| format!("--val {}", dir.display()))?
+                .samples;
+            (data, val)
+        }
+        None => Dataset::load_split(&args.data, args.val_fraction)?,
+    };
     data.check(&config)?;
+    data.check_disjoint(&val)?;
     eprintln!(
-        "{} samples, {} tasks ({}), {} words",
+        "{} samples, {} tasks ({}), {} words; {} validation samples ({})",
         data.samples.len(),
         data.tasks.len(),
         data.tasks.join(", "),
-        data.vocabulary.len()
+        data.vocabulary.len(),
+        val.len(),
+        match &args.val {
+            Some(dir) => format!("from {}", dir.display()),
+            None if val.is_empty() => "none held out".into(),
+            None => format!(
+                "the last {:.0} % of each task's episodes",
+                100.0 * args.val_fraction
+            ),
+        }
     );
     tvve_train::run::write_run_files(&args.out, &config, &data.vocabulary, &data.tasks)?;
-    Ok((config, data))
+    Ok((config, data, val))
 }
 
 /// `model` with the weights of the run's latest checkpoint (stages 2 and 3 start from it).
@@ -135,7 +191,7 @@ fn run_ppo(args: &TrainArgs) -> Result<()> {
              checkpointed; rerun stage 2 from the stage-1 checkpoint"
         );
     }
-    let (config, data) = load(args)?;
+    let (config, data, _) = load(args)?;
     let device = Device::flex().autodiff();
     device.seed(args.seed);
     let model = from_latest(
@@ -145,7 +201,7 @@ fn run_ppo(args: &TrainArgs) -> Result<()> {
     )?;
     let official = PpoOptions::official(args.steps, args.batch);
     let options = PpoOptions {
-        lr_per_sample: args.lr.unwrap_or(official.lr_per_sample),
+        lr: args.lr.unwrap_or(official.lr),
         seed: args.seed,
         checkpoint_every: args.checkpoint_every,
         augment: !args.no_augment,

@@ -83,7 +83,12 @@ pub fn run(args: &VizArgs) -> Result<()> {
         open: o.gripper_open > 0.5,
         fingers: o.gripper_joint_positions.unwrap_or([0.0; 2]),
     };
-    let observation = run.observation(cloud, gripper, &instruction, task_index);
+    // The policy step of this frame: how many keyframes come before it.
+    let step = tvve_data::episode_keyframes(&episode)
+        .iter()
+        .filter(|&&k| k < args.frame)
+        .count();
+    let observation = run.observation(cloud, gripper, &instruction, task_index, step);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut actions = Vec::new();
