@@ -40,8 +40,8 @@ pub enum Command {
     /// (--suite og), several runs ranked (--compare), --json and a Markdown + PNG --report.
     Eval(crate::commands::eval::EvalArgs),
     /// End to end on the built-in simulator, CPU only: demos for three tasks, training stages
-    /// 1 -> 2 -> 3 of the `small` config (briefly), evaluation of learned vs fixed views and the
-    /// report (about 10 minutes on 2 cores).
+    /// 1 -> 2 -> 3 of the `quick` config with held-out validation, evaluation of learned vs
+    /// fixed views, the report and the validation errors (about 12 minutes on 2 cores).
     Quickstart(crate::commands::quickstart::QuickstartArgs),
     /// PNGs of what a run looks at for one recorded frame: fixed and learned stage-2 views with
     /// heatmaps, and a 3D sketch of the virtual cameras; prints the actions as JSON.

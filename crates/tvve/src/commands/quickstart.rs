@@ -1,6 +1,8 @@
 //! `tvve quickstart`: from nothing to a result on the built-in simulator, CPU only — expert
-//! demos for three tasks, the three training stages of the `small` config (briefly), closed-loop
-//! evaluation of learned vs fixed stage-2 views, and the report. Each step is the same code path
+//! demos for three tasks (reach_target and two multi-keyframe tasks that tolerate ~10 mm,
+//! docs/precision.md), the three training stages of the `quick` config with held-out
+//! validation, closed-loop evaluation of learned vs fixed stage-2 views, the report, and the
+//! validation errors beside the success table. Each step is the same code path
 //! as its own command (`sim gen`, `train`, `eval`), so the quickstart is also an end-to-end check.
 
 use std::path::PathBuf;
@@ -23,7 +25,7 @@ pub struct QuickstartArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "reach_target,close_drawer,open_drawer"
+        default_value = "reach_target,pick_and_lift,take_plug_out"
     )]
     pub tasks: Vec<String>,
     /// Expert demos per task (the last 10 % are held out for validation).
