@@ -35,10 +35,12 @@ pub struct QuickstartArgs {
     /// per step than `small`; docs/learning.md).
     #[arg(long, default_value = "quick")]
     pub config: String,
-    /// Stage-1 steps of batch 4 (stage 2 runs a hundredth as many PPO rounds, at least 2;
-    /// stage 3 a sixth as many steps).
+    /// Stage-1 steps of batch 4 (stage 3 runs a sixth as many).
     #[arg(long, default_value_t = 1200)]
     pub steps: usize,
+    /// Stage-2 PPO rounds (about a second each with `quick`).
+    #[arg(long, default_value_t = 12)]
+    pub rounds: usize,
     /// Evaluation episodes per task (one repeat).
     #[arg(long, default_value_t = 5)]
     pub episodes: usize,
@@ -97,7 +99,7 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
     phase(2, "stage 1: fixed views");
     train(&stage("1", args.steps))?;
     phase(3, "stage 2: PPO on the view policy");
-    train(&stage("2", (args.steps / 100).max(2)))?;
+    train(&stage("2", args.rounds.max(1)))?;
     phase(4, "stage 3: fine-tune with the learned views");
     train(&stage("3", (args.steps / 6).max(2)))?;
     phase(5, "closed-loop evaluation: learned vs fixed views");
