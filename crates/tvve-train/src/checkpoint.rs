@@ -105,6 +105,21 @@ pub fn step_dir(run: &Path, stage: u8, step: usize) -> PathBuf {
         .join(format!("stage{stage}-step-{step:08}"))
 }
 
+/// The four files of a checkpoint, each written atomically, into `dir`.
+fn write_files(
+    dir: &Path,
+    model: &Tvve,
+    optimizer: &[u8],
+    state: &TrainState,
+) -> Result<(), TrainError> {
+    fs::create_dir_all(dir).map_err(|e| TrainError::io(dir, e))?;
+    write_atomic(&dir.join("model.safetensors"), &model_bytes(model)?)?;
+    write_atomic(&dir.join("model.burnpack"), &model_record_bytes(model)?)?;
+    write_atomic(&dir.join("optimizer.burnpack"), optimizer)?;
+    let json = serde_json::to_vec_pretty(state).expect("TrainState serialises");
+    write_atomic(&dir.join("state.json"), &json)
+}
+
 /// Writes a checkpoint and then points `latest` at it.
 pub fn save(
     run: &Path,
@@ -113,12 +128,7 @@ pub fn save(
     state: &TrainState,
 ) -> Result<PathBuf, TrainError> {
     let dir = step_dir(run, state.stage, state.step);
-    fs::create_dir_all(&dir).map_err(|e| TrainError::io(&dir, e))?;
-    write_atomic(&dir.join("model.safetensors"), &model_bytes(model)?)?;
-    write_atomic(&dir.join("model.burnpack"), &model_record_bytes(model)?)?;
-    write_atomic(&dir.join("optimizer.burnpack"), optimizer)?;
-    let json = serde_json::to_vec_pretty(state).expect("TrainState serialises");
-    write_atomic(&dir.join("state.json"), &json)?;
+    write_files(&dir, model, optimizer, state)?;
     let name = dir
         .file_name()
         .expect("step dir has a name")
@@ -139,14 +149,10 @@ pub fn save_best(
 ) -> Result<PathBuf, TrainError> {
     let name = format!("stage{}-best", state.stage);
     let dir = run.join("checkpoints").join(&name);
-    fs::create_dir_all(&dir).map_err(|e| TrainError::io(&dir, e))?;
-    // Written first and removed from the pointer's view: a crash mid-way leaves `best` naming
-    // a folder whose files are complete or (for the newer ones) absent, which `pointed` rejects.
-    write_atomic(&dir.join("model.safetensors"), &model_bytes(model)?)?;
-    write_atomic(&dir.join("model.burnpack"), &model_record_bytes(model)?)?;
-    write_atomic(&dir.join("optimizer.burnpack"), optimizer)?;
-    let json = serde_json::to_vec_pretty(state).expect("TrainState serialises");
-    write_atomic(&dir.join("state.json"), &json)?;
+    // Each file is replaced atomically, so every file is complete, but a crash between two
+    // files can leave the weights of the new best beside the state of the previous one;
+    // `validation.json` is written after the weights and names what they scored.
+    write_files(&dir, model, optimizer, state)?;
     let m = serde_json::to_vec_pretty(metrics).expect("metrics serialise");
     write_atomic(&dir.join("validation.json"), &m)?;
     write_atomic(&run.join("checkpoints").join("best"), name.as_bytes())?;

@@ -84,8 +84,8 @@ pub struct TrainArgs {
     pub batch: usize,
     /// Peak learning rate per optimizer step (LAMB), the same whatever --batch: it is not
     /// multiplied by the batch size. Warm-up over the first tenth of the steps (at most 2000),
-    /// then cosine to a hundredth. Default: 2.4e-3 for stage 1 (RVT-2's 1.25e-5 per sample x
-    /// its batch 192) for stages 1 and 3, 1.6e-3 (constant) for stage 2's PPO. docs/learning.md
+    /// then cosine to a hundredth. Default: 2.4e-3 for stages 1 and 3 (RVT-2's 1.25e-5 per
+    /// sample x its batch 192), 1.6e-3 (constant) for stage 2's PPO. docs/learning.md
     /// has the sweep behind these.
     #[arg(long)]
     pub lr: Option<f64>,
