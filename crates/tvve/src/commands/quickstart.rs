@@ -38,8 +38,9 @@ pub struct QuickstartArgs {
     /// Stage-1 steps of batch 4 (stage 3 runs a sixth as many).
     #[arg(long, default_value_t = 1200)]
     pub steps: usize,
-    /// Stage-2 PPO rounds (about a second each with `quick`).
-    #[arg(long, default_value_t = 12)]
+    /// Stage-2 PPO rounds (about a second each with `quick`; 60 made the learned views beat
+    /// the fixed ones where 12 did not, docs/learning.md).
+    #[arg(long, default_value_t = 60)]
     pub rounds: usize,
     /// Evaluation episodes per task (one repeat).
     #[arg(long, default_value_t = 5)]
