@@ -79,7 +79,8 @@ fn tiny_overfit_run_brings_the_validation_error_below_the_bound() {
         lines.matches("\"kind\":\"validation\"").count(),
         steps / every
     );
-    assert!(run.join("validation.png").exists() || tvve_train::plots::plot_run(&run).is_ok());
+    let plots = tvve_train::plots::plot_run(&run).unwrap();
+    assert!(plots.contains(&run.join("validation.png")), "{plots:?}");
     std::fs::remove_dir_all(run).unwrap();
 }
 

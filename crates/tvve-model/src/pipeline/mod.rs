@@ -8,6 +8,7 @@
 
 mod inputs;
 mod step;
+mod teacher;
 mod types;
 
 pub use inputs::{ActionTarget, Language, Observation, Prepared, prepare_stage1, prepare_stage2};
