@@ -2,17 +2,23 @@
 //! `<cam>_depth`, `<cam>_mask` folders of `N.png` frames. Opening checks the structure (which
 //! cameras exist, that every camera has one image per observation); images are decoded on
 //! demand, with RLBench's depth codec and the frame's own calibration.
+//!
+//! Opening is tolerant of what is optional (see [`crate::ReadWarning`]): descriptions, the
+//! variation number, masks and incomplete cameras become [`Episode::warnings`]; only
+//! `low_dim_obs.pkl` and the rgb/depth frames of the cameras used are errors.
 
 use std::path::{Path, PathBuf};
 
 use tvve_geom::{Camera, PointCloud, World};
 
 use crate::DataError;
-use crate::codec::{decode_depth, decode_mask};
-use crate::demo::{CAMERA_NAMES, CameraCalibration, Demo};
-use crate::image_io::{RgbImage, read_rgb_png};
-use crate::layout::frame_numbers;
+use crate::demo::{CameraCalibration, Demo};
+use crate::image_io::{RgbImage, decode_mask_png, depth_from_rgb, read_rgb_png};
+use crate::layout::episode_ref;
 use crate::pickle::{Value, read_pickle};
+use crate::scan::scan_cameras;
+use crate::sidecar::{read_descriptions, read_variation};
+use crate::warning::ReadWarning;
 
 /// An opened episode.
 #[derive(Debug, Clone)]
@@ -20,12 +26,24 @@ pub struct Episode {
     dir: PathBuf,
     /// The low-dimensional demo.
     pub demo: Demo,
-    /// Cameras with both rgb and depth folders, in RLBench's order.
+    /// Cameras with both rgb and depth folders (and calibrations), in RLBench's order.
     pub cameras: Vec<String>,
-    /// Language instructions of the variation (`variation_descriptions.pkl`).
+    /// Cameras among [`Episode::cameras`] whose mask folder has every frame.
+    pub mask_cameras: Vec<String>,
+    /// Language instructions of the variation (`variation_descriptions.pkl`); when that file
+    /// is missing or unusable, the one instruction of [`crate::INSTRUCTION_FALLBACK_RULE`]
+    /// (and [`Episode::descriptions_fallback`] is true).
     pub descriptions: Vec<String>,
+    /// True when [`Episode::descriptions`] is the fallback instruction.
+    pub descriptions_fallback: bool,
     /// The variation (`variation_number.pkl`, else the Demo's, else the folder's).
     pub variation: Option<i64>,
+    /// The task, from the folder names (`unknown_task` when they do not say).
+    pub task: String,
+    /// What optional parts were missing or malformed, and what was done instead.
+    pub warnings: Vec<ReadWarning>,
+    /// Cameras with folders that are not used, with the reason.
+    skipped: Vec<(String, String)>,
 }
 
 /// Which images of a camera.
@@ -50,26 +68,32 @@ impl ImageKind {
 }
 
 impl Episode {
-    /// Opens the episode in `dir`, checking its structure.
+    /// Opens the episode in `dir`, checking its structure. Optional parts that are missing or
+    /// malformed become [`Episode::warnings`].
     pub fn open(dir: &Path) -> Result<Episode, DataError> {
         let pkl = dir.join("low_dim_obs.pkl");
         let demo = Demo::from_value(&read_pickle_file(&pkl)?, &pkl)?;
-        let cameras: Vec<String> = CAMERA_NAMES
-            .iter()
-            .filter(|c| {
-                dir.join(format!("{c}_rgb")).is_dir() || dir.join(format!("{c}_depth")).is_dir()
-            })
-            .map(|c| c.to_string())
-            .collect();
-        let episode = Episode {
+        if demo.observations.is_empty() {
+            return Err(DataError::field(&pkl, "_observations", "no observations"));
+        }
+        // Absolute, so that `tvve data keyframes .` still finds the task and variation folders.
+        let place = episode_ref(&dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf()))?;
+        let mut warnings = Vec::new();
+        let scan = scan_cameras(dir, &demo, &mut warnings)?;
+        let descriptions = read_descriptions(dir, &place.task, &mut warnings);
+        let variation = read_variation(dir, demo.variation_number, place.variation, &mut warnings);
+        Ok(Episode {
             dir: dir.to_path_buf(),
-            descriptions: read_descriptions(dir)?,
-            variation: read_variation(dir)?.or(demo.variation_number),
             demo,
-            cameras,
-        };
-        episode.check_structure()?;
-        Ok(episode)
+            cameras: scan.cameras,
+            mask_cameras: scan.masks,
+            descriptions: descriptions.texts,
+            descriptions_fallback: descriptions.fallback,
+            variation,
+            task: place.task,
+            warnings,
+            skipped: scan.skipped,
+        })
     }
 
     /// The episode folder.
@@ -80,53 +104,6 @@ impl Episode {
     /// Number of frames (observations).
     pub fn frames(&self) -> usize {
         self.demo.observations.len()
-    }
-
-    /// Every camera present has rgb and depth folders with exactly frames `0..n`, and a
-    /// calibration in every observation.
-    fn check_structure(&self) -> Result<(), DataError> {
-        let n = self.frames();
-        if n == 0 {
-            return Err(DataError::field(
-                self.dir.join("low_dim_obs.pkl"),
-                "_observations",
-                "no observations",
-            ));
-        }
-        for cam in &self.cameras {
-            for kind in [ImageKind::Rgb, ImageKind::Depth] {
-                let folder = self.dir.join(format!("{cam}_{}", kind.suffix()));
-                if !folder.is_dir() {
-                    return Err(DataError::Layout {
-                        path: folder,
-                        problem: format!("camera {cam} has no {} folder", kind.suffix()),
-                    });
-                }
-                let frames = frame_numbers(&folder)?;
-                if let Some(missing) = (0..n).find(|i| frames.binary_search(i).is_err()) {
-                    return Err(DataError::Layout {
-                        path: folder.join(format!("{missing}.png")),
-                        problem: format!(
-                            "missing: the demo has {n} observations, the folder {} images",
-                            frames.len()
-                        ),
-                    });
-                }
-            }
-            if let Some(t) = self
-                .demo
-                .observations
-                .iter()
-                .position(|o| !o.cameras.contains_key(cam))
-            {
-                return Err(DataError::field(
-                    self.dir.join("low_dim_obs.pkl"),
-                    format!("observation {t} misc {cam}_camera_*"),
-                    "missing calibration for a camera that has images",
-                ));
-            }
-        }
-        Ok(())
     }
 
     /// The path of one image.
@@ -182,27 +159,24 @@ impl Episode {
     pub fn depth(&self, camera: &str, frame: usize) -> Result<(usize, usize, Vec<f32>), DataError> {
         let path = self.image_path(camera, ImageKind::Depth, frame);
         let img = read_rgb_png(&path)?;
-        if img.data.iter().all(|&b| b == 0) {
-            return Err(DataError::AllZeroDepth { path });
-        }
         let c = self.calibration(camera, frame)?;
-        let depth = img
-            .data
-            .chunks_exact(3)
-            .map(|p| decode_depth([p[0], p[1], p[2]], c.near, c.far))
-            .collect();
-        Ok((img.width, img.height, depth))
+        let d = depth_from_rgb(img, c.near, c.far, &path)?;
+        Ok((d.width, d.height, d.metres))
     }
 
-    /// One mask image as object handles.
+    /// One mask image as object handles. A camera outside [`Episode::mask_cameras`] is an
+    /// error naming its mask folder.
     pub fn mask(&self, camera: &str, frame: usize) -> Result<(usize, usize, Vec<u32>), DataError> {
-        let img = read_rgb_png(&self.image_path(camera, ImageKind::Mask, frame))?;
-        let handles = img
-            .data
-            .chunks_exact(3)
-            .map(|p| decode_mask([p[0], p[1], p[2]]))
-            .collect();
-        Ok((img.width, img.height, handles))
+        let path = self.image_path(camera, ImageKind::Mask, frame);
+        if !self.mask_cameras.iter().any(|c| c == camera) {
+            return Err(DataError::Layout {
+                path: self.dir.join(format!("{camera}_mask")),
+                problem: format!("camera {camera} has no complete mask folder"),
+            });
+        }
+        let bytes = std::fs::read(&path).map_err(DataError::io(&path))?;
+        let m = decode_mask_png(&bytes, &path)?;
+        Ok((m.width, m.height, m.handles))
     }
 
     /// The world point cloud of `frame` from `cameras` (all present cameras when empty), with
@@ -217,16 +191,23 @@ impl Episode {
         } else {
             cameras
         };
+        if chosen.is_empty() {
+            return Err(DataError::Layout {
+                path: self.dir.clone(),
+                problem: "no camera with rgb and depth folders to make a point cloud from".into(),
+            });
+        }
         let mut cloud = PointCloud::default();
         let mut size: Option<(usize, usize)> = None;
         for cam in chosen {
             if !self.cameras.contains(cam) {
+                let why = match self.skipped.iter().find(|(c, _)| c == cam) {
+                    Some((_, reason)) => format!("camera {cam} is not used: {reason}"),
+                    None => format!("camera {cam} not in this episode"),
+                };
                 return Err(DataError::Layout {
                     path: self.dir.join(format!("{cam}_rgb")),
-                    problem: format!(
-                        "camera {cam} not in this episode (has {})",
-                        self.cameras.join(", ")
-                    ),
+                    problem: format!("{why} (has {})", self.cameras.join(", ")),
                 });
             }
             let rgb = self.rgb(cam, frame)?;
@@ -272,48 +253,4 @@ pub(crate) fn read_pickle_file(path: &Path) -> Result<Value, DataError> {
         path: path.to_path_buf(),
         source,
     })
-}
-
-/// `variation_descriptions.pkl` of the episode, or of its variation folder (stock layout).
-fn read_descriptions(dir: &Path) -> Result<Vec<String>, DataError> {
-    let candidates = [
-        dir.join("variation_descriptions.pkl"),
-        dir.join("../../variation_descriptions.pkl"),
-    ];
-    let Some(path) = candidates.into_iter().find(|p| p.is_file()) else {
-        return Ok(Vec::new());
-    };
-    match read_pickle_file(&path)? {
-        Value::List(items) | Value::Tuple(items) => items
-            .iter()
-            .map(|v| match v {
-                Value::Str(s) => Ok(s.clone()),
-                other => Err(DataError::field(
-                    &path,
-                    "description",
-                    format!("expected a string, got {}", other.type_name()),
-                )),
-            })
-            .collect(),
-        other => Err(DataError::field(
-            &path,
-            "<root>",
-            format!("expected a list of strings, got {}", other.type_name()),
-        )),
-    }
-}
-
-fn read_variation(dir: &Path) -> Result<Option<i64>, DataError> {
-    let path = dir.join("variation_number.pkl");
-    if !path.is_file() {
-        return Ok(None);
-    }
-    match read_pickle_file(&path)? {
-        Value::Int(v) => Ok(Some(v)),
-        other => Err(DataError::field(
-            &path,
-            "<root>",
-            format!("expected an int, got {}", other.type_name()),
-        )),
-    }
 }

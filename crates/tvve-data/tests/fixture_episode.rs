@@ -263,8 +263,31 @@ fn broken_episodes_are_clear_errors() {
     assert!(open_err("missing frame").contains(&last.display().to_string()));
     std::fs::write(&last, &original).unwrap();
 
+    // A whole missing folder is not an error (issue 17): the camera is left out with a warning
+    // naming the folder, and asking for it by name says why.
     std::fs::rename(ep_dir.join("right_shoulder_depth"), dir.join("moved")).unwrap();
-    assert!(open_err("missing camera folder").contains("right_shoulder_depth"));
+    let ep = Episode::open(&ep_dir).unwrap();
+    assert!(!ep.cameras.contains(&"right_shoulder".to_string()));
+    assert_eq!(ep.warnings.len(), 1, "{:?}", ep.warnings);
+    assert!(
+        ep.warnings[0]
+            .to_string()
+            .contains("right_shoulder_depth: missing"),
+        "{}",
+        ep.warnings[0]
+    );
+    let msg = ep
+        .point_cloud(0, &["right_shoulder".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("right_shoulder_depth folder is missing"),
+        "{msg}"
+    );
+    assert!(
+        ep.point_cloud(0, &[]).is_ok(),
+        "the other cameras still work"
+    );
     std::fs::rename(dir.join("moved"), ep_dir.join("right_shoulder_depth")).unwrap();
 
     let pkl = ep_dir.join("low_dim_obs.pkl");

@@ -97,6 +97,55 @@ fn data_commands_on_a_synthetic_dataset() {
         Some(3 * frames_per_episode_keyframes(&ep0))
     );
 
+    // Issue 17: episode 2's descriptions hold a pickled Observation (as RLBench's own test
+    // assets do). That is a warning, not a problem: inspect succeeds and keyframes still work.
+    let ep2 = root.join("synthetic_pick/all_variations/episodes/episode2");
+    let observation = tvve_data::pickle::Value::object(
+        "rlbench.backend.observation",
+        "Observation",
+        vec![("gripper_open".into(), tvve_data::pickle::Value::Float(1.0))],
+    );
+    std::fs::write(
+        ep2.join("variation_descriptions.pkl"),
+        tvve_data::pickle::write_pickle(&observation),
+    )
+    .unwrap();
+    let warned = tvve(&["data", "inspect", root_s, "--json"]);
+    assert!(
+        warned.status.success(),
+        "{}",
+        String::from_utf8_lossy(&warned.stderr)
+    );
+    let report = json(&warned);
+    assert_eq!(report["problems"], serde_json::json!([]));
+    let warnings = report["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert_eq!(warnings[0]["kind"], "descriptions");
+    assert!(
+        warnings[0]["file"]
+            .as_str()
+            .unwrap()
+            .ends_with("variation_descriptions.pkl")
+    );
+    assert!(
+        warnings[0]["warning"]
+            .as_str()
+            .unwrap()
+            .contains("holds a pickled rlbench.backend.observation.Observation, not a list of str; using the instruction \"synthetic pick\"")
+    );
+    let human = tvve(&["data", "inspect", root_s]);
+    let stderr = String::from_utf8_lossy(&human.stderr);
+    assert!(human.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning: ")
+            && stderr.contains("1 warning(s)")
+            && !stderr.contains("problem: "),
+        "{stderr}"
+    );
+    let kf = tvve(&["data", "keyframes", ep2.to_str().unwrap(), "--json"]);
+    assert!(kf.status.success());
+    assert!(String::from_utf8_lossy(&kf.stderr).contains("warning: "));
+
     // Break episode 1: inspect reports it, still summarises the other two, and fails at the end.
     std::fs::remove_file(
         root.join("synthetic_pick/all_variations/episodes/episode1/front_depth/0.png"),
@@ -113,6 +162,11 @@ fn data_commands_on_a_synthetic_dataset() {
             .as_str()
             .unwrap()
             .contains("front_depth")
+    );
+    assert_eq!(
+        report["warnings"].as_array().unwrap().len(),
+        1,
+        "kept apart"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

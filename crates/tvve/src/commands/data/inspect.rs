@@ -1,11 +1,19 @@
 //! `tvve data inspect DIR`: every episode opened and checked, a summary per task, problems per
 //! episode; keeps going and exits non-zero at the end if anything was wrong.
+//!
+//! Warnings are kept apart from problems: an optional file that is missing or malformed
+//! (descriptions, variation number, a camera or mask folder, a mask image) is a warning naming
+//! the file and what was done instead, and does not fail the command; a problem (an episode that
+//! cannot be read, an rgb/depth image that does not decode) does. `--json` prints them as the
+//! separate fields `warnings` and `problems`.
 
 use std::collections::{BTreeMap, BTreeSet};
 
 use anyhow::{Result, bail};
 use serde_json::json;
-use tvve_data::{DataError, Episode, discover_episodes, episode_keyframes};
+use tvve_data::{
+    DataError, Episode, ReadWarning, WarningKind, discover_episodes, episode_keyframes,
+};
 
 use crate::cli::DataInspectArgs;
 
@@ -23,11 +31,21 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
     let mut cameras: BTreeSet<String> = BTreeSet::new();
     let mut sizes: BTreeSet<(usize, usize)> = BTreeSet::new();
     let mut problems = Vec::new();
+    let mut warnings = Vec::new();
     for r in &refs {
         let checked = Episode::open(&r.dir)
             .and_then(|ep| check_images(&ep, args.deep).map(|size| (ep, size)));
         match checked {
-            Ok((ep, size)) => {
+            Ok((ep, (size, mask_warnings))) => {
+                let episode = r.dir.display().to_string();
+                for w in ep.warnings.iter().chain(&mask_warnings) {
+                    warnings.push(json!({
+                        "episode": episode,
+                        "file": w.path.display().to_string(),
+                        "kind": w.kind.name(),
+                        "warning": w.to_string(),
+                    }));
+                }
                 let t = tasks.entry(r.task.clone()).or_default();
                 t.episodes += 1;
                 t.frames += ep.frames();
@@ -60,7 +78,7 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
             (name.clone(), json!({"episodes": t.episodes, "frames": t.frames, "keyframes_mean": mean, "variations": t.variations.len()}))
         })
         .collect();
-    let report = json!({"tasks": summary, "cameras": cameras, "image_size": image_size, "problems": problems});
+    let report = json!({"tasks": summary, "cameras": cameras, "image_size": image_size, "warnings": warnings, "problems": problems});
     if args.json {
         println!("{report}");
     } else {
@@ -77,6 +95,9 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
             "cameras: {}; image size: {image_size}",
             cameras.iter().cloned().collect::<Vec<_>>().join(", ")
         );
+        for w in &warnings {
+            eprintln!("warning: {}", w["warning"].as_str().unwrap_or(""));
+        }
         for p in &problems {
             eprintln!(
                 "problem: {}: {}",
@@ -84,6 +105,14 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
                 p["problem"].as_str().unwrap_or("")
             );
         }
+    }
+    let clean = warnings.is_empty() && problems.is_empty();
+    if !args.json && !clean {
+        eprintln!(
+            "{} warning(s) (optional data, read around), {} problem(s)",
+            warnings.len(),
+            problems.len()
+        );
     }
     if !problems.is_empty() {
         bail!(
@@ -95,9 +124,14 @@ pub fn inspect(args: &DataInspectArgs) -> Result<()> {
     Ok(())
 }
 
+/// What [`check_images`] found: the image size as (height, width), if any camera, and warnings
+/// for masks that do not decode.
+type Checked = (Option<(usize, usize)>, Vec<ReadWarning>);
+
 /// Decodes the first and last frame (or every frame) of every camera; all images must share
-/// one size, returned as (height, width).
-fn check_images(ep: &Episode, deep: bool) -> Result<Option<(usize, usize)>, DataError> {
+/// one size. Masks are optional: one that does not decode (or has another size) is a warning,
+/// returned beside the size.
+fn check_images(ep: &Episode, deep: bool) -> Result<Checked, DataError> {
     let n = ep.frames();
     let frames: Vec<usize> = if deep {
         (0..n).collect()
@@ -105,6 +139,7 @@ fn check_images(ep: &Episode, deep: bool) -> Result<Option<(usize, usize)>, Data
         vec![0, n - 1]
     };
     let mut size = None;
+    let mut mask_warnings = Vec::new();
     for cam in &ep.cameras {
         for &t in &frames {
             let rgb = ep.rgb(cam, t)?;
@@ -124,7 +159,25 @@ fn check_images(ep: &Episode, deep: bool) -> Result<Option<(usize, usize)>, Data
                     });
                 }
             }
+            if ep.mask_cameras.contains(cam) {
+                let found = match ep.mask(cam, t) {
+                    Ok((w, h, _)) if (w, h) == (rgb.width, rgb.height) => None,
+                    Ok((w, h, _)) => Some(format!(
+                        "mask is {w}x{h}, the rgb image {}x{}",
+                        rgb.width, rgb.height
+                    )),
+                    Err(e) => Some(format!("does not decode ({e})")),
+                };
+                if let Some(found) = found {
+                    mask_warnings.push(ReadWarning::new(
+                        WarningKind::Mask,
+                        ep.image_path(cam, tvve_data::ImageKind::Mask, t),
+                        found,
+                        format!("masks of camera {cam} are not usable"),
+                    ));
+                }
+            }
         }
     }
-    Ok(size.map(|(w, h)| (h, w)))
+    Ok((size.map(|(w, h)| (h, w)), mask_warnings))
 }

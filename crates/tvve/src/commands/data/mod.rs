@@ -18,6 +18,7 @@ pub use synth::synth;
 /// `tvve data keyframes EPISODE [--json]`.
 pub fn keyframes(args: &DataKeyframesArgs) -> Result<()> {
     let episode = Episode::open(&args.episode)?;
+    print_warnings(&episode);
     let keyframes = episode_keyframes(&episode);
     if args.json {
         println!(
@@ -37,6 +38,7 @@ pub fn keyframes(args: &DataKeyframesArgs) -> Result<()> {
 /// `tvve data pointcloud EPISODE --frame N --out FILE.ply [--cameras ...] [--bounds ...]`.
 pub fn pointcloud(args: &DataPointcloudArgs) -> Result<()> {
     let episode = Episode::open(&args.episode)?;
+    print_warnings(&episode);
     if args.frame >= episode.frames() {
         anyhow::bail!(
             "--frame {}: the episode has frames 0..{}",
@@ -62,4 +64,11 @@ pub fn pointcloud(args: &DataPointcloudArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// The episode's read warnings (optional data missing or malformed), on stderr.
+fn print_warnings(episode: &Episode) {
+    for w in &episode.warnings {
+        eprintln!("warning: {w}");
+    }
 }
