@@ -10,11 +10,20 @@
 //! it afterwards, so its samples leave the ranges (negative radii, theta > pi). Log-probabilities
 //! are those of the Gaussian over `u`; the sigmoid's Jacobian depends only on `u`, so it cancels
 //! in PPO's ratio `pi_new(u) / pi_old(u)` and is left out. The deterministic mode squashes `mu`.
+//!
+//! **Initialised at the fixed views.** The paper leaves the heads' initialisation open. Each view
+//! head starts with small weights and a bias whose squash is (nearly) one of stage 1's cube views
+//! ([`initial_views`]), so stage 2 explores *from* the views MVT-2 was trained on and stage 3
+//! starts where stage 1 ended. With a default initialisation every head's mean squashes to
+//! theta = pi/2, phi = pi (K near-identical side views): measured in docs/learning.md, that
+//! start cost stage 3 most of stage 1's accuracy in short runs.
 
 use std::f64::consts::PI;
 
-use burn::module::Module;
-use burn::nn::{GroupNorm, GroupNormConfig, LayerNorm, LayerNormConfig, Linear, LinearConfig};
+use burn::module::{Module, Param};
+use burn::nn::{
+    GroupNorm, GroupNormConfig, Initializer, LayerNorm, LayerNormConfig, Linear, LinearConfig,
+};
 use burn::tensor::activation::{gelu, relu, sigmoid, softmax, tanh};
 use burn::tensor::{Device, Tensor, TensorData};
 use tvve_geom::{LookAtParams, SeededRng};
@@ -28,6 +37,9 @@ pub const VIEW_PARAMS: usize = 5;
 pub const POINT_FEATURES: usize = 6;
 /// log sigma is clamped to this range (official code).
 pub const LOG_STD_RANGE: (f64, f64) = (-20.0, 2.0);
+/// Scale of the view heads' initial weights against the default (Kaiming) one: small enough
+/// that the initial means stay within a few degrees of [`initial_views`] for any input.
+pub const VIEW_HEAD_INIT_GAIN: f64 = 0.01;
 
 /// The policy's distribution over K views, and the critic's value.
 #[derive(Debug, Clone)]
@@ -73,8 +85,9 @@ impl Mvep {
             view_hidden: (0..k)
                 .map(|_| LinearConfig::new(h, h).init(device))
                 .collect(),
-            view_out: (0..k)
-                .map(|_| LinearConfig::new(h, 2 * VIEW_PARAMS).init(device))
+            view_out: initial_views(k, (config.mvep.r_min, config.mvep.r_max))
+                .iter()
+                .map(|u| view_head(h, u, device))
                 .collect(),
             critic_hidden: LinearConfig::new(h, h).init(device),
             critic_out: LinearConfig::new(h, 1).init(device),
@@ -177,6 +190,44 @@ impl MvepOutput {
             .sum_dim(1)
             .reshape([b])
     }
+}
+
+/// One view head `h -> (mu, log sigma)`: near-zero weights, `mu`'s bias at `u0`, log sigma 0.
+fn view_head(h: usize, u0: &[f32; VIEW_PARAMS], device: &Device) -> Linear {
+    let mut head = LinearConfig::new(h, 2 * VIEW_PARAMS)
+        .with_initializer(Initializer::KaimingUniform {
+            gain: VIEW_HEAD_INIT_GAIN / 3f64.sqrt(),
+            fan_out_only: false,
+        })
+        .init(device);
+    let mut bias = [0.0f32; 2 * VIEW_PARAMS];
+    bias[..VIEW_PARAMS].copy_from_slice(u0);
+    head.bias = Some(Param::from_tensor(Tensor::<1>::from_floats(bias, device)));
+    head
+}
+
+/// The pre-squash parameters whose squash is (nearly) stage 1's cube views, in RVT-2's order
+/// top, front, right ([`tvve_geom::CubeView`]), repeated with the eye turned by 2 pi / K about z
+/// for views beyond the third. Angles the squash reaches only in the limit (theta = 0 for the
+/// top eye, phi = 0 for the front eye, theta_up = 0 for "up = +z") are taken 2 % of their range
+/// inside it: the cameras then differ from the cube ones by a few degrees. The radius is the
+/// cube view's eye distance (1 for top and front, 0.5 for right) brought into the squash's range.
+pub fn initial_views(k: usize, r_range: (f64, f64)) -> Vec<[f32; VIEW_PARAMS]> {
+    let logit = |s: f64| (s / (1.0 - s)).ln() as f32;
+    let edge = 0.02;
+    let r = ((1.0 - r_range.0) / (r_range.1 - r_range.0)).clamp(edge, 1.0 - edge);
+    (0..k)
+        .map(|i| {
+            let turn = (i / 3) as f64 / (k.div_ceil(3)) as f64;
+            // (theta, phi, r, theta_up, phi_up) as fractions of their ranges.
+            let fractions = match i % 3 {
+                0 => [edge, 0.5, r, 0.5, 0.25 + turn],
+                1 => [0.5, edge + turn, r, edge, 0.5],
+                _ => [0.5, 0.25 + turn, edge, edge, 0.5],
+            };
+            fractions.map(|f| logit(f.rem_euclid(1.0).clamp(edge, 1.0 - edge)))
+        })
+        .collect()
 }
 
 /// Squashes pre-activations into camera parameters (paper Eq. for theta, phi, r, up angles).

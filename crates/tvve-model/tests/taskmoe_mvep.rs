@@ -116,3 +116,39 @@ fn mvep_samples_lie_in_range_and_log_prob_is_the_closed_form_gaussian() {
     // Same seed, same samples.
     assert_eq!(out.sample(&mut SeededRng::new(1)), u);
 }
+
+/// A new MVEP's mode is (within a few degrees) stage 1's cube views, whatever its input, so
+/// stage 2 explores from the views MVT-2 was trained on.
+#[test]
+fn a_new_mvep_looks_from_the_fixed_cube_views() {
+    use nalgebra::Vector3;
+    use tvve_geom::{CubeView, look_at};
+    let config = ModelConfig::small();
+    let device = Device::flex();
+    device.seed(4);
+    let mvep = Mvep::new(&config, &device);
+    let r = (config.mvep.r_min, config.mvep.r_max);
+    let points = Tensor::<3>::random(
+        [3, 200, 6],
+        burn::tensor::Distribution::Normal(0.0, 2.0),
+        &device,
+    );
+    let mode = mvep.forward(points).mode();
+    assert_eq!(mode.len(), 3 * config.mvep.views);
+    for (i, u) in mode.iter().enumerate() {
+        let view = CubeView::ALL[i % config.mvep.views];
+        let got = squash(u, r).pose().unwrap();
+        let want = look_at(view.eye(), Vector3::zeros(), view.up()).unwrap();
+        let deg = got.rotation.angle_to(want.rotation).to_degrees();
+        assert!(deg < 8.0, "{view:?}: {deg:.2} deg from the cube view");
+        // The eye is where the cube view's is, up to the radius range.
+        let dir = (got.translation.normalize() - view.eye().normalize()).norm();
+        assert!(dir < 0.15, "{view:?}: eye direction off by {dir:.3}");
+    }
+    // Past the third view: the same three, turned about z, never a repeat.
+    let six = tvve_model::mvep::initial_views(6, r);
+    assert_eq!(six.len(), 6);
+    for i in 0..3 {
+        assert_ne!(six[i], six[i + 3]);
+    }
+}
