@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use tvve_geom::{SceneBounds, SeededRng};
 use tvve_sim::task::task_by_name;
 use tvve_sim::{EnvOptions, Perturbation, eval_seed};
+use tvve_train::validation::quantile;
 
 use crate::episode::{EpisodeResult, EpisodeSpec, Outcome, run_episode};
 use crate::policy::Policy;
@@ -65,6 +66,42 @@ pub struct TaskResult {
     pub physics_invalid: usize,
     /// Mean policy steps per episode.
     pub mean_steps: f64,
+    /// The first action against the expert's first keyframe on the same scenes: median
+    /// position error (mm), median rotation error (deg), share with the expert's gripper state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_action: Option<FirstActionSummary>,
+}
+
+/// [`crate::episode::FirstAction`] over a task's episodes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FirstActionSummary {
+    /// Median position error, mm.
+    pub position_mm_median: f64,
+    /// 90th percentile of the position error, mm.
+    pub position_mm_p90: f64,
+    /// Median rotation error, degrees.
+    pub rotation_deg_median: f64,
+    /// Share of episodes whose first gripper state is the expert's.
+    pub gripper_agrees: f64,
+}
+
+impl FirstActionSummary {
+    /// The summary of `firsts` (None when empty).
+    pub fn of(firsts: &[crate::episode::FirstAction]) -> Option<Self> {
+        if firsts.is_empty() {
+            return None;
+        }
+        let q = |f: fn(&crate::episode::FirstAction) -> f64, p: f64| {
+            quantile(&firsts.iter().map(f).collect::<Vec<f64>>(), p)
+        };
+        Some(FirstActionSummary {
+            position_mm_median: q(|f| f.position_mm, 0.5),
+            position_mm_p90: q(|f| f.position_mm, 0.9),
+            rotation_deg_median: q(|f| f.rotation_deg, 0.5),
+            gripper_agrees: firsts.iter().filter(|f| f.gripper_agrees).count() as f64
+                / firsts.len() as f64,
+        })
+    }
 }
 
 /// One condition of a suite.
@@ -268,6 +305,12 @@ fn per_task(
                 physics_invalid: count(Outcome::PhysicsInvalid),
                 mean_steps: mine.iter().map(|r| r.steps as f64).sum::<f64>()
                     / mine.len().max(1) as f64,
+                first_action: FirstActionSummary::of(
+                    &mine
+                        .iter()
+                        .filter_map(|r| r.first_action)
+                        .collect::<Vec<_>>(),
+                ),
             },
         );
     }

@@ -53,6 +53,10 @@ fn tiny_run_evaluates_deterministically_and_builds_a_report() {
         "same run, same seeds, same result"
     );
     assert_eq!(repeat.outcomes, learned.outcomes);
+    // Every episode acted at least once, so the first action was measured against the expert's.
+    let first = learned.tasks["reach_target"].first_action.as_ref().unwrap();
+    assert!(first.position_mm_median.is_finite() && first.position_mm_median >= 0.0);
+    assert!((0.0..=180.0).contains(&first.rotation_deg_median));
 
     again.set_views(ViewSource::Fixed);
     let fixed = evaluate(&mut again, &options, Suite::None, "fixed", &mut |_, _| {}).unwrap();
@@ -65,7 +69,9 @@ fn tiny_run_evaluates_deterministically_and_builds_a_report() {
     let md = write_report(&dir.join("report"), &input).unwrap();
     let text = std::fs::read_to_string(&md).unwrap();
     assert!(
-        text.contains("| reach_target |") && text.contains("Avg. rank"),
+        text.contains("| reach_target |")
+            && text.contains("Avg. rank")
+            && text.contains("First action against the expert's"),
         "{text}"
     );
     for png in ["success.png", "latency.png", "views.png"] {

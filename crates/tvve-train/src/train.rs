@@ -198,6 +198,7 @@ pub fn train_supervised(
             options.seed,
             step,
         )?;
+        let data_s = t.elapsed().as_secs_f64();
         let step_options = StepOptions {
             views: options.views(),
             sample_views: false,
@@ -220,8 +221,10 @@ pub fn train_supervised(
                 });
             }
         }
+        let forward_s = t.elapsed().as_secs_f64() - data_s;
         let lr = schedule.at(step);
         let grads = GradientsParams::from_grads(total.backward(), &model);
+        let backward_s = t.elapsed().as_secs_f64() - data_s - forward_s;
         model = optim.step(lr, model, grads);
         let mut record = json!({
             "stage": stage,
@@ -230,6 +233,12 @@ pub fn train_supervised(
             "loss": loss,
             "heatmap_floor": out.losses.heatmap_floor.clone().mean().into_scalar::<f32>(),
             "seconds": t.elapsed().as_secs_f64(),
+            // Where the step's time went: host batch assembly (augmentation, language), the
+            // forward pass with its host rendering, backward, and the optimiser.
+            "seconds_data": data_s,
+            "seconds_forward": forward_s,
+            "seconds_backward": backward_s,
+            "seconds_optimizer": t.elapsed().as_secs_f64() - data_s - forward_s - backward_s,
             "routing": routing_json(&out.routing, &data.tasks),
         });
         for (name, value) in &components {

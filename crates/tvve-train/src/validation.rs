@@ -7,7 +7,10 @@
 //! rotation error per Euler axis in degrees and exact-bin accuracy, gripper and collision
 //! accuracy, the heatmap cross-entropy in excess of its target-entropy floor (0 = the predicted
 //! heatmaps equal the soft targets), and `action_ok`, the share of samples whose whole action is
-//! within [`OK_MM`], [`OK_DEG`] per axis and has the right gripper state.
+//! within [`OK_MM`], [`OK_DEG`] per axis and has the right gripper state. The same errors are
+//! also broken down per task ([`TaskValidation`]): a multi-task mean hides which task fails.
+
+use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 use tvve_data::TrainingSample;
@@ -51,6 +54,26 @@ pub struct ValidationMetrics {
     /// Stage-2 heatmap cross-entropy minus its floor.
     pub fine_excess: f64,
     /// Share of samples within [`OK_MM`], [`OK_DEG`] per axis, with the right gripper state.
+    pub action_ok: f64,
+    /// The headline errors of each task's samples (records written before this field: empty).
+    #[serde(default)]
+    pub per_task: BTreeMap<String, TaskValidation>,
+}
+
+/// One task's share of a validation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskValidation {
+    /// Samples of this task.
+    pub samples: usize,
+    /// Final point distance, median, mm.
+    pub final_mm_median: f64,
+    /// Final point distance, 90th percentile, mm.
+    pub final_mm_p90: f64,
+    /// Mean rotation error per Euler axis, degrees.
+    pub rotation_deg: [f64; 3],
+    /// Share with the right gripper state.
+    pub gripper_accuracy: f64,
+    /// Share within the `action_ok` tolerances.
     pub action_ok: f64,
 }
 
@@ -185,7 +208,56 @@ pub fn validate(
         fine += host(l.fine.clone() - (l.heatmap_floor.clone() - l.coarse_floor.clone()));
     }
     let n = pairs.len() as f64;
-    Ok(summarise(&errors, coarse / n, fine / n))
+    let mut metrics = summarise(&errors, coarse / n, fine / n);
+    metrics.per_task = per_task(val.iter().map(|s| s.task.as_str()).zip(&errors));
+    Ok(metrics)
+}
+
+/// The errors grouped by task name.
+pub fn per_task<'a>(
+    errors: impl IntoIterator<Item = (&'a str, &'a SampleError)>,
+) -> BTreeMap<String, TaskValidation> {
+    let mut groups: BTreeMap<String, Vec<SampleError>> = BTreeMap::new();
+    for (task, e) in errors {
+        groups.entry(task.to_string()).or_default().push(*e);
+    }
+    groups
+        .into_iter()
+        .map(|(task, errors)| {
+            let m = summarise(&errors, f64::NAN, f64::NAN);
+            let v = TaskValidation {
+                samples: m.samples,
+                final_mm_median: m.final_mm_median,
+                final_mm_p90: m.final_mm_p90,
+                rotation_deg: m.rotation_deg,
+                gripper_accuracy: m.gripper_accuracy,
+                action_ok: m.action_ok,
+            };
+            (task, v)
+        })
+        .collect()
+}
+
+/// A Markdown table of one validation's per-task errors.
+pub fn per_task_table(metrics: &ValidationMetrics) -> String {
+    let mut out = String::from(
+        "| task | samples | final mm (median / p90) | rotation deg (x / y / z) | gripper | action ok |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for (task, m) in &metrics.per_task {
+        out += &format!(
+            "| {task} | {} | {:.1} / {:.1} | {:.1} / {:.1} / {:.1} | {:.0} % | {:.0} % |\n",
+            m.samples,
+            m.final_mm_median,
+            m.final_mm_p90,
+            m.rotation_deg[0],
+            m.rotation_deg[1],
+            m.rotation_deg[2],
+            100.0 * m.gripper_accuracy,
+            100.0 * m.action_ok
+        );
+    }
+    out
 }
 
 /// The metrics of a set of per-sample errors and the mean heatmap excesses.
@@ -215,6 +287,7 @@ pub fn summarise(
         coarse_excess,
         fine_excess,
         action_ok: share(&|e| e.ok()),
+        per_task: BTreeMap::new(),
     }
 }
 
@@ -365,5 +438,42 @@ mod tests {
         assert_eq!(m.rotation_exact, 0.0);
         assert!(m.better_than(&summarise(&[far, far], 0.0, 0.0)));
         assert!(!summarise(&[far, far], 0.0, 0.0).better_than(&m));
+    }
+
+    #[test]
+    fn per_task_groups_errors_by_task_and_round_trips_through_json() {
+        let good = SampleError {
+            stage1_mm: 30.0,
+            final_mm: 10.0,
+            rotation_deg: [0.0, 0.0, 10.0],
+            bin_exact: [true, true, false],
+            gripper_ok: true,
+            collision_ok: true,
+        };
+        let far = SampleError {
+            final_mm: 90.0,
+            gripper_ok: false,
+            ..good
+        };
+        let errors = [good, far, good];
+        let tasks = ["b_task", "a_task", "b_task"];
+        let mut m = summarise(&errors, 0.0, 0.0);
+        m.per_task = per_task(tasks.into_iter().zip(&errors));
+        assert_eq!(m.per_task.len(), 2);
+        let a = &m.per_task["a_task"];
+        assert_eq!((a.samples, a.final_mm_median, a.action_ok), (1, 90.0, 0.0));
+        let b = &m.per_task["b_task"];
+        assert_eq!((b.samples, b.final_mm_median, b.action_ok), (2, 10.0, 1.0));
+        let table = per_task_table(&m);
+        assert!(table.find("a_task").unwrap() < table.find("b_task").unwrap());
+        assert!(table.contains("| b_task | 2 | 10.0 / 10.0 |"), "{table}");
+        let back: ValidationMetrics =
+            serde_json::from_value(serde_json::to_value(&m).unwrap()).unwrap();
+        assert_eq!(back.per_task, m.per_task);
+        // Records written before the breakdown existed still read.
+        let mut old = serde_json::to_value(&m).unwrap();
+        old.as_object_mut().unwrap().remove("per_task");
+        let old: ValidationMetrics = serde_json::from_value(old).unwrap();
+        assert!(old.per_task.is_empty());
     }
 }

@@ -54,6 +54,15 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, EvalErro
         "success.png",
     )?;
     md.push_str("\n![success per task](success.png)\n\n");
+    if let Some(t) = tables::first_action_table(&input.entries) {
+        md.push_str(
+            "## First action against the expert's\n\nThe policy's first action of each episode \
+             against the scripted expert's first keyframe on the same scene: a large error here \
+             means the episode went wrong at once (often the wrong object of the instruction).\n\n",
+        );
+        md.push_str(&t);
+        md.push('\n');
+    }
     if let Some(t) = tables::condition_table(&input.entries) {
         md.push_str("## Success by perturbation (mean over tasks, %)\n\n");
         md.push_str(&t);

@@ -1,6 +1,6 @@
 //! The report's Markdown tables, as pure functions of the evaluation reports: success per task
 //! (mean +- std over repeats) with the mean and the average rank, success per perturbation
-//! condition, and latency per pipeline stage.
+//! condition, the first action's error against the expert's, and latency per pipeline stage.
 
 use std::collections::BTreeSet;
 use std::fmt::Write;
@@ -62,6 +62,37 @@ pub fn condition_table(entries: &[Entry]) -> Option<String> {
             })
             .collect();
         let _ = writeln!(s, "| {cond} | {} |", cells.join(" | "));
+    }
+    Some(s)
+}
+
+/// Rows = tasks, columns = entries; cells = the first action's median position error (mm) and
+/// rotation error (deg) against the expert's first keyframe of the same scenes. None when no
+/// entry measured it (baselines without a first action).
+pub fn first_action_table(entries: &[Entry]) -> Option<String> {
+    let tasks: BTreeSet<&String> = entries
+        .iter()
+        .flat_map(|(_, r)| r.tasks.iter())
+        .filter(|(_, t)| t.first_action.is_some())
+        .map(|(name, _)| name)
+        .collect();
+    if tasks.is_empty() {
+        return None;
+    }
+    let mut s = header(entries, "First action vs expert (mm / deg, median)");
+    for task in tasks {
+        let cells: Vec<String> = entries
+            .iter()
+            .map(
+                |(_, r)| match r.tasks.get(task).and_then(|t| t.first_action.as_ref()) {
+                    Some(f) => {
+                        format!("{:.0} / {:.0}", f.position_mm_median, f.rotation_deg_median)
+                    }
+                    None => "–".into(),
+                },
+            )
+            .collect();
+        let _ = writeln!(s, "| {task} | {} |", cells.join(" | "));
     }
     Some(s)
 }

@@ -144,6 +144,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
     traces.truncate(TRACE_ROWS);
     eprintln!("\n{}", tvve_eval::report::tables::success_table(&entries));
+    if let Some(t) = tvve_eval::report::tables::first_action_table(&entries) {
+        eprintln!("{t}");
+    }
     if let Some(dir) = &args.report {
         let input = ReportInput {
             title: "tvve evaluation".into(),
