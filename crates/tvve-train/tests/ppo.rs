@@ -57,7 +57,9 @@ fn ppo_raises_a_reward_whose_best_views_are_known() {
     let data = dataset();
     let run = temp_run("toy");
     let options = PpoOptions {
-        lr: 8e-3,
+        // 8e-3 climbs as fast but, from MVEP's spread-out initial views, collapses after
+        // converging (round ~73: 1.50 -> 1.04); 4e-3 climbs 1.16 -> 1.50 and stays.
+        lr: 4e-3,
         entropy_coef: 0.0,
         weights: [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
         augment: false,

@@ -82,9 +82,11 @@ fn a_short_stage1_run_lowers_the_loss() {
     let data = dataset();
     let run = temp_run("lower");
     let mut losses = Vec::new();
+    // 40 steps lowered the loss by 9.5 % for one random initialisation and 12 % for another:
+    // too close to the bound. 80 steps: 28.06 -> 23.14 (-18 %).
     let opts = TrainOptions {
         augment: false,
-        ..options(40)
+        ..options(80)
     };
     train_supervised(
         &run,
@@ -98,6 +100,7 @@ fn a_short_stage1_run_lowers_the_loss() {
     .unwrap();
     let first: f64 = losses[..5].iter().sum::<f64>() / 5.0;
     let last: f64 = losses[losses.len() - 5..].iter().sum::<f64>() / 5.0;
+    eprintln!("loss {first:.3} -> {last:.3}");
     assert!(
         last < 0.9 * first,
         "loss {first:.3} -> {last:.3}: {losses:?}"

@@ -41,7 +41,7 @@ pub enum Command {
     Eval(crate::commands::eval::EvalArgs),
     /// End to end on the built-in simulator, CPU only: demos for three tasks, training stages
     /// 1 -> 2 -> 3 of the `quick` config with held-out validation, evaluation of learned vs
-    /// fixed views, the report and the validation errors (about 12 minutes on 2 cores).
+    /// fixed views, the report and the validation errors (about 14 minutes on 2 cores).
     Quickstart(crate::commands::quickstart::QuickstartArgs),
     /// PNGs of what a run looks at for one recorded frame: fixed and learned stage-2 views with
     /// heatmaps, and a 3D sketch of the virtual cameras; prints the actions as JSON.

@@ -1,6 +1,8 @@
 //! `tvve quickstart`: from nothing to a result on the built-in simulator, CPU only — expert
-//! demos for three tasks (reach_target and two multi-keyframe tasks that tolerate ~10 mm,
-//! docs/precision.md), the three training stages of the `quick` config with held-out
+//! demos for three tasks (reach_target and two multi-keyframe tasks, turn_tap and
+//! toilet_seat_down, whose instructions leave at most two objects to choose from: in 15 CPU
+//! minutes the policy learns where to act far sooner than which object an instruction names,
+//! docs/learning.md), the three training stages of the `quick` config with held-out
 //! validation, closed-loop evaluation of learned vs fixed stage-2 views, the report, and the
 //! validation errors beside the success table. Each step is the same code path
 //! as its own command (`sim gen`, `train`, `eval`), so the quickstart is also an end-to-end check.
@@ -25,7 +27,7 @@ pub struct QuickstartArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "reach_target,pick_and_lift,take_plug_out"
+        default_value = "reach_target,turn_tap,toilet_seat_down"
     )]
     pub tasks: Vec<String>,
     /// Expert demos per task (the last 10 % are held out for validation).
@@ -36,14 +38,14 @@ pub struct QuickstartArgs {
     #[arg(long, default_value = "quick")]
     pub config: String,
     /// Stage-1 steps of batch 4 (stage 3 runs a sixth as many).
-    #[arg(long, default_value_t = 1200)]
+    #[arg(long, default_value_t = 1500)]
     pub steps: usize,
     /// Stage-2 PPO rounds (about a second each with `quick`; 60 made the learned views beat
     /// the fixed ones where 12 did not, docs/learning.md).
     #[arg(long, default_value_t = 60)]
     pub rounds: usize,
     /// Evaluation episodes per task (one repeat).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 10)]
     pub episodes: usize,
     /// Seed of demos, training and evaluation.
     #[arg(long, default_value_t = 0)]
@@ -94,7 +96,8 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
         resume: false,
         val: None,
         val_fraction: 0.1,
-        val_every: 0,
+        // Five validations per stage (a tenth of the run is the default): each costs 2-3 s.
+        val_every: (steps / 5).max(1),
         val_max: 24,
     };
     phase(2, "stage 1: fixed views");
@@ -122,9 +125,14 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
         noise_deg: None,
     })?;
     // The held-out errors beside the success table: what the policy gets wrong, in mm and deg.
-    let table = tvve_train::validation::validation_table(
-        &tvve_train::validation::last_validations(&run_dir)?,
-    );
+    let rows = tvve_train::validation::last_validations(&run_dir)?;
+    let mut table = tvve_train::validation::validation_table(&rows);
+    if let Some((stage, step, last)) = rows.last() {
+        table += &format!(
+            "\nper task, stage {stage} step {step}:\n{}",
+            tvve_train::validation::per_task_table(last)
+        );
+    }
     eprintln!("\nheld-out validation (episodes no demo of training comes from):\n{table}");
     std::fs::write(report.join("validation.md"), &table)
         .with_context(|| format!("writing {}", report.join("validation.md").display()))?;
