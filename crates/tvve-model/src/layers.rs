@@ -3,10 +3,11 @@
 //! that a seed fixes a training run).
 
 use burn::module::Module;
-use burn::nn::attention::{MhaInput, MultiHeadAttention, MultiHeadAttentionConfig};
 use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::tensor::activation::gelu;
 use burn::tensor::{Bool, Device, Tensor};
+
+use crate::attention::Attention;
 
 /// `Linear -> GELU -> Linear`.
 #[derive(Module, Debug)]
@@ -34,7 +35,7 @@ impl FeedForward {
 #[derive(Module, Debug)]
 pub struct TransformerBlock {
     norm_attn: LayerNorm,
-    attn: MultiHeadAttention,
+    attn: Attention,
     norm_ff: LayerNorm,
     ff: FeedForward,
 }
@@ -44,9 +45,7 @@ impl TransformerBlock {
     pub fn new(d: usize, heads: usize, ff_mult: usize, device: &Device) -> Self {
         TransformerBlock {
             norm_attn: LayerNormConfig::new(d).init(device),
-            attn: MultiHeadAttentionConfig::new(d, heads)
-                .with_dropout(0.0)
-                .init(device),
+            attn: Attention::new(d, heads, device),
             norm_ff: LayerNormConfig::new(d).init(device),
             ff: FeedForward::new(d, ff_mult * d, d, device),
         }
@@ -61,14 +60,7 @@ impl TransformerBlock {
         mask: Option<Tensor<3, Bool>>,
     ) -> Tensor<3> {
         let h = self.norm_attn.forward(x.clone());
-        let mut input = MhaInput::self_attn(h);
-        if let Some(pad) = pad {
-            input = input.mask_pad(pad);
-        }
-        if let Some(mask) = mask {
-            input = input.mask_attn(mask);
-        }
-        let x = x + self.attn.forward(input).context;
+        let x = x + self.attn.forward(h.clone(), h, pad, mask);
         let h = self.norm_ff.forward(x.clone());
         x + self.ff.forward(h)
     }

@@ -17,9 +17,11 @@
 //! `flex` CPU backend. Modules are created on an autodiff device to train and on a plain one to
 //! run.
 
+pub mod attention;
 mod config;
 pub mod cost;
 mod error;
+pub mod fused;
 pub mod head;
 pub mod layers;
 pub mod losses;

@@ -128,6 +128,21 @@ pub struct StepReport {
     pub lr: f64,
     /// The validation done after this step, if any.
     pub validation: Option<ValidationMetrics>,
+    /// Where the step's time went.
+    pub timing: StepTiming,
+}
+
+/// Seconds of one training step by part (the profile of `tvve bench train --profile`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StepTiming {
+    /// Host batch assembly: augmentation, cropping, language features.
+    pub data: f64,
+    /// The forward pass with its host rendering and the losses.
+    pub forward: f64,
+    /// Backpropagation.
+    pub backward: f64,
+    /// The LAMB step.
+    pub optimizer: f64,
 }
 
 /// Runs (or resumes) a supervised stage on `model` (created on an autodiff device), writing
@@ -226,6 +241,12 @@ pub fn train_supervised(
         let grads = GradientsParams::from_grads(total.backward(), &model);
         let backward_s = t.elapsed().as_secs_f64() - data_s - forward_s;
         model = optim.step(lr, model, grads);
+        let timing = StepTiming {
+            data: data_s,
+            forward: forward_s,
+            backward: backward_s,
+            optimizer: t.elapsed().as_secs_f64() - data_s - forward_s - backward_s,
+        };
         let mut record = json!({
             "stage": stage,
             "step": step,
@@ -235,10 +256,10 @@ pub fn train_supervised(
             "seconds": t.elapsed().as_secs_f64(),
             // Where the step's time went: host batch assembly (augmentation, language), the
             // forward pass with its host rendering, backward, and the optimiser.
-            "seconds_data": data_s,
-            "seconds_forward": forward_s,
-            "seconds_backward": backward_s,
-            "seconds_optimizer": t.elapsed().as_secs_f64() - data_s - forward_s - backward_s,
+            "seconds_data": timing.data,
+            "seconds_forward": timing.forward,
+            "seconds_backward": timing.backward,
+            "seconds_optimizer": timing.optimizer,
             "routing": routing_json(&out.routing, &data.tasks),
         });
         for (name, value) in &components {
@@ -280,6 +301,7 @@ pub fn train_supervised(
             components,
             lr,
             validation: validation.clone(),
+            timing,
         });
         let improved = match (&validation, &best) {
             (Some(m), Some(b)) => m.better_than(b),

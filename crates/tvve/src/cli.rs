@@ -371,6 +371,10 @@ pub struct BenchTrainArgs {
     /// Samples per step.
     #[arg(long, default_value_t = 8)]
     pub batch: usize,
+    /// Also report where a step's time goes (data, forward with rendering, backward,
+    /// optimiser), the analytic FLOPs, and a GEMM peak measured in the same run.
+    #[arg(long)]
+    pub profile: bool,
 }
 
 #[derive(Debug, Args)]

@@ -3,6 +3,7 @@
 
 mod cli;
 mod commands;
+mod memory;
 mod png_out;
 mod view_spec;
 
@@ -11,6 +12,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    memory::keep_large_buffers();
     let cli = cli::Cli::parse();
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,

@@ -6,9 +6,11 @@
 use burn::module::Module;
 use burn::nn::PaddingConfig2d;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
-use burn::tensor::activation::{relu, softmax};
+use burn::tensor::activation::relu;
 use burn::tensor::ops::PadMode;
 use burn::tensor::{Device, Tensor};
+
+use crate::fused::softmax;
 
 /// RVT-2's mask scale: logits of the combination weights are multiplied by it, so training
 /// starts close to bilinear-like averaging.

@@ -22,18 +22,18 @@ pub use aux::{MoeAux, RoutingStats};
 pub use routing::{Dispatch, capacity, route};
 
 use burn::module::{Module, Param};
-use burn::nn::attention::{MhaInput, MultiHeadAttention, MultiHeadAttentionConfig};
 use burn::nn::{Embedding, EmbeddingConfig, Initializer, Linear, LinearConfig};
 use burn::tensor::activation::softmax;
 use burn::tensor::{Bool, Device, IndexingUpdateOp, Int, Tensor, TensorData};
 
 use crate::ModelConfig;
+use crate::attention::Attention;
 use crate::layers::{FeedForward, int_tensor, to_vec};
 
 /// One TaskMoE layer of width `D`.
 #[derive(Module, Debug)]
 pub struct TaskMoe {
-    cross_attention: MultiHeadAttention,
+    cross_attention: Attention,
     task_embedding: Embedding,
     film: FeedForward,
     gate_head: Linear,
@@ -60,9 +60,7 @@ impl TaskMoe {
             std: 0.02,
         };
         TaskMoe {
-            cross_attention: MultiHeadAttentionConfig::new(d, config.heads)
-                .with_dropout(0.0)
-                .init(device),
+            cross_attention: Attention::new(d, config.heads, device),
             task_embedding: EmbeddingConfig::new(config.num_tasks, d).init(device),
             film: FeedForward::new(2 * d, d, 2 * d, device),
             gate_head: LinearConfig::new(d, m.gates).init(device),
@@ -104,13 +102,12 @@ impl TaskMoe {
         let [b, s, d] = x.dims();
         let device = x.device();
         let (g_n, e_n, k) = (self.gates, self.n_experts, self.top_k);
-        let attended = self
-            .cross_attention
-            .forward(
-                MhaInput::new(x.clone(), instruction.clone(), instruction.clone())
-                    .mask_pad(instruction_pad.clone()),
-            )
-            .context;
+        let attended = self.cross_attention.forward(
+            x.clone(),
+            instruction.clone(),
+            Some(instruction_pad.clone()),
+            None,
+        );
         let task_emb = self.task_embedding.forward(task.clone().reshape([b, 1])); // [b, 1, d]
         let context = Tensor::cat(vec![attended.mean_dim(1), task_emb], 2); // [b, 1, 2d]
         let film = self.film.forward(context);

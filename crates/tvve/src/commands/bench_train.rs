@@ -14,6 +14,7 @@ use tvve_render::scene::tabletop_cloud;
 use tvve_train::dataset::Dataset;
 use tvve_train::train::{TrainOptions, train_supervised};
 
+use super::bench_profile;
 use crate::cli::BenchTrainArgs;
 
 pub fn run(args: &BenchTrainArgs) -> Result<()> {
@@ -54,10 +55,12 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
     };
     let mut stamps = Vec::with_capacity(args.steps);
     let mut losses = Vec::with_capacity(args.steps);
+    let mut parts = Vec::with_capacity(args.steps);
     let start = Instant::now();
     train_supervised(&run, &config, &data, model, &options, false, |r| {
         stamps.push(start.elapsed().as_secs_f64());
         losses.push(r.loss);
+        parts.push(r.timing);
         eprintln!("  step {}/{}: loss {:.3}", r.done, r.total, r.loss);
     })?;
     let _ = std::fs::remove_dir_all(&run);
@@ -74,8 +77,16 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
         args.batch,
         rayon::current_num_threads()
     );
+    // The profile skips the warm-up step, like the step times.
+    let profile = args.profile.then(|| {
+        let gemm = bench_profile::gemm_peak_gflops(5);
+        let parts = bench_profile::median_timing(&parts[1..]);
+        let (doc, table) = bench_profile::profile(&config, args.batch, median, parts, gemm);
+        eprintln!("\n{table}");
+        doc
+    });
     if args.json {
-        let doc = json!({
+        let mut doc = json!({
             "config": config.name,
             "batch": args.batch,
             "steps_timed": times.len(),
@@ -86,6 +97,9 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
             "points_per_sample": data.samples[0].cloud.len(),
             "losses": losses,
         });
+        if let Some(p) = profile {
+            doc["profile"] = p;
+        }
         println!("{}", serde_json::to_string_pretty(&doc)?);
     }
     Ok(())

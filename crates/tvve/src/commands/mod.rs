@@ -1,6 +1,7 @@
 //! One function per subcommand; each converts clap arguments into library calls.
 
 mod bench_model;
+mod bench_profile;
 mod bench_render;
 mod bench_train;
 mod data;

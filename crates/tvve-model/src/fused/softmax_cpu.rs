@@ -1,0 +1,288 @@
+//! The CPU kernels behind [`super::softmax`] on the `flex` backend: one pass per softmax
+//! group with a vectorisable exponential. burn-flex's own fused softmax calls the scalar libm
+//! `expf` per element (its comment: macerator has no SIMD exp), which left the exponentials at
+//! ~6 % of a `small` training step; here `exp` is a branch-free polynomial that the compiler
+//! vectorises (AVX2 where the CPU has it, chosen at run time as in `tvve-render`).
+//!
+//! A tensor is seen as `[outer, len, inner]` around the softmax axis (`len` long): with
+//! `inner == 1` (the last axis: attention scores) each row is contiguous; otherwise (the convex
+//! upsampler's 9 neighbours) the kernel vectorises across `inner`. No transposed copy either way.
+
+use rayon::prelude::*;
+
+/// Elements per rayon task (a few L2-sized pieces of work per thread on a 2-core machine).
+const TASK_ELEMS: usize = 1 << 15;
+
+/// `exp(x)` to about 2 ulp for `x` in [-87.3, 88.7], 0 below, `f32::MAX`-ish above: the
+/// Cephes single-precision polynomial after reducing `x = n ln 2 + r`, `|r| <= ln 2 / 2`.
+#[inline(always)]
+pub fn exp_f32(x: f32) -> f32 {
+    const LOG2E: f32 = std::f32::consts::LOG2_E;
+    // ln 2 split in a part exact in f32 and the rest, so `x - n ln 2` loses no bits.
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    // 1.5 * 2^23: adding it rounds to an integer held in the low mantissa bits.
+    const ROUND: f32 = 12_582_912.0;
+    let clamped = if x > 88.7 { 88.7 } else { x };
+    let clamped = if clamped < -87.3 { -87.3 } else { clamped };
+    let shifted = clamped * LOG2E + ROUND;
+    let n = shifted - ROUND;
+    let k = (shifted.to_bits() as i32).wrapping_sub(ROUND.to_bits() as i32);
+    let r = clamped - n * LN2_HI - n * LN2_LO;
+    let p = ((((1.987_569_2e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
+        + 0.166_666_65)
+        * r
+        + 0.5;
+    let e = (p * r * r + r + 1.0) * f32::from_bits(((k + 127) << 23) as u32);
+    if x < -87.3 { 0.0 } else { e }
+}
+
+/// Runs `$body` compiled for AVX2 + FMA when the CPU has them, portably otherwise (the same
+/// dispatch as `tvve-render`'s; the results of both paths are identical because Rust never
+/// contracts `a * b + c` into an FMA by itself).
+macro_rules! dispatched {
+    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
+        $(#[$meta])*
+        fn $name($($arg: $ty),*) {
+            #[inline(always)]
+            fn portable($($arg: $ty),*) $body
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2,fma")]
+            fn on_avx2($($arg: $ty),*) {
+                portable($($arg),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+                return unsafe { on_avx2($($arg),*) };
+            }
+            portable($($arg),*)
+        }
+    };
+}
+
+/// Lanes of the hand-unrolled reductions (one AVX register of f32).
+const LANES: usize = 8;
+
+/// `max` over a slice with `LANES` independent accumulators, so that it vectorises.
+#[inline(always)]
+fn max_of(xs: &[f32]) -> f32 {
+    let mut acc = [f32::NEG_INFINITY; LANES];
+    let chunks = xs.chunks_exact(LANES);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for j in 0..LANES {
+            acc[j] = if c[j] > acc[j] { c[j] } else { acc[j] };
+        }
+    }
+    let mut m = tail
+        .iter()
+        .fold(f32::NEG_INFINITY, |m, &x| if x > m { x } else { m });
+    for a in acc {
+        m = if a > m { a } else { m };
+    }
+    m
+}
+
+/// `sum` with `LANES` accumulators.
+#[inline(always)]
+fn sum_of(xs: &[f32]) -> f32 {
+    let mut acc = [0.0f32; LANES];
+    let chunks = xs.chunks_exact(LANES);
+    let tail: f32 = chunks.remainder().iter().sum();
+    for c in chunks {
+        for j in 0..LANES {
+            acc[j] += c[j];
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
+dispatched! {
+    /// Softmax of each contiguous row of `len` values.
+    fn rows_forward(x: &[f32], y: &mut [f32], len: usize) {
+        for (xr, yr) in x.chunks_exact(len).zip(y.chunks_exact_mut(len)) {
+            let m = max_of(xr);
+            for (o, &v) in yr.iter_mut().zip(xr) {
+                *o = exp_f32(v - m);
+            }
+            let inv = 1.0 / sum_of(yr);
+            for o in yr.iter_mut() {
+                *o *= inv;
+            }
+        }
+    }
+}
+
+dispatched! {
+    /// Softmax over the middle axis of `[groups, len, inner]` blocks; `scratch` holds `2 inner`.
+    fn strided_forward(x: &[f32], y: &mut [f32], len: usize, inner: usize, scratch: &mut [f32]) {
+        let (m, s) = scratch.split_at_mut(inner);
+        for (xg, yg) in x.chunks_exact(len * inner).zip(y.chunks_exact_mut(len * inner)) {
+            m.fill(f32::NEG_INFINITY);
+            for xr in xg.chunks_exact(inner) {
+                for (a, &v) in m.iter_mut().zip(xr) {
+                    *a = if v > *a { v } else { *a };
+                }
+            }
+            s.fill(0.0);
+            for (xr, yr) in xg.chunks_exact(inner).zip(yg.chunks_exact_mut(inner)) {
+                for (((o, &v), &a), t) in yr.iter_mut().zip(xr).zip(m.iter()).zip(s.iter_mut()) {
+                    *o = exp_f32(v - a);
+                    *t += *o;
+                }
+            }
+            for v in s.iter_mut() {
+                *v = 1.0 / *v;
+            }
+            for yr in yg.chunks_exact_mut(inner) {
+                for (o, &t) in yr.iter_mut().zip(s.iter()) {
+                    *o *= t;
+                }
+            }
+        }
+    }
+}
+
+dispatched! {
+    /// `dx = y (g - sum(g y))` for each contiguous row of `len` values.
+    fn rows_backward(y: &[f32], g: &[f32], dx: &mut [f32], len: usize) {
+        for ((yr, gr), dr) in y.chunks_exact(len).zip(g.chunks_exact(len)).zip(dx.chunks_exact_mut(len)) {
+            let mut acc = [0.0f32; LANES];
+            let (yc, gc) = (yr.chunks_exact(LANES), gr.chunks_exact(LANES));
+            let tail: f32 = yc.remainder().iter().zip(gc.remainder()).map(|(a, b)| a * b).sum();
+            for (a, b) in yc.zip(gc) {
+                for j in 0..LANES {
+                    acc[j] += a[j] * b[j];
+                }
+            }
+            let dot = acc.iter().sum::<f32>() + tail;
+            for ((o, &a), &b) in dr.iter_mut().zip(yr).zip(gr) {
+                *o = a * (b - dot);
+            }
+        }
+    }
+}
+
+dispatched! {
+    /// The backward over the middle axis of `[groups, len, inner]` blocks; `scratch`: `inner`.
+    fn strided_backward(y: &[f32], g: &[f32], dx: &mut [f32], len: usize, inner: usize, scratch: &mut [f32]) {
+        let block = len * inner;
+        for ((yg, gg), dg) in y.chunks_exact(block).zip(g.chunks_exact(block)).zip(dx.chunks_exact_mut(block)) {
+            scratch.fill(0.0);
+            for (yr, gr) in yg.chunks_exact(inner).zip(gg.chunks_exact(inner)) {
+                for ((t, &a), &b) in scratch.iter_mut().zip(yr).zip(gr) {
+                    *t += a * b;
+                }
+            }
+            for ((yr, gr), dr) in yg.chunks_exact(inner).zip(gg.chunks_exact(inner)).zip(dg.chunks_exact_mut(inner)) {
+                for (((o, &a), &b), &t) in dr.iter_mut().zip(yr).zip(gr).zip(scratch.iter()) {
+                    *o = a * (b - t);
+                }
+            }
+        }
+    }
+}
+
+/// Whole softmax groups per rayon task.
+fn groups_per_task(group: usize) -> usize {
+    (TASK_ELEMS / group.max(1)).max(1)
+}
+
+/// Softmax of `x` viewed as `[outer, len, inner]` over its middle axis.
+pub fn forward(x: &[f32], len: usize, inner: usize) -> Vec<f32> {
+    let mut y = vec![0.0f32; x.len()];
+    if len == 0 || x.is_empty() {
+        return y;
+    }
+    let group = len * inner;
+    let chunk = groups_per_task(group) * group;
+    y.par_chunks_mut(chunk)
+        .zip(x.par_chunks(chunk))
+        .for_each(|(yc, xc)| {
+            if inner == 1 {
+                rows_forward(xc, yc, len);
+            } else {
+                let mut scratch = vec![0.0f32; 2 * inner];
+                strided_forward(xc, yc, len, inner, &mut scratch);
+            }
+        });
+    y
+}
+
+/// The input gradient of [`forward`] from its output `y` and output gradient `g`.
+pub fn backward(y: &[f32], g: &[f32], len: usize, inner: usize) -> Vec<f32> {
+    assert_eq!(
+        y.len(),
+        g.len(),
+        "softmax backward: output and gradient sizes differ"
+    );
+    let mut dx = vec![0.0f32; y.len()];
+    if len == 0 || y.is_empty() {
+        return dx;
+    }
+    let group = len * inner;
+    let chunk = groups_per_task(group) * group;
+    dx.par_chunks_mut(chunk)
+        .zip(y.par_chunks(chunk).zip(g.par_chunks(chunk)))
+        .for_each(|(dc, (yc, gc))| {
+            if inner == 1 {
+                rows_backward(yc, gc, dc, len);
+            } else {
+                let mut scratch = vec![0.0f32; inner];
+                strided_backward(yc, gc, dc, len, inner, &mut scratch);
+            }
+        });
+    dx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The polynomial exponential is within 4 ulp-ish (3e-7 relative) of libm's.
+        #[test]
+        fn exp_matches_libm(x in -87.0f32..88.0) {
+            let (a, b) = (exp_f32(x), x.exp());
+            prop_assert!(((a - b) / b).abs() < 3e-7, "exp({x}) = {a} vs {b}");
+        }
+
+        /// Forward and backward agree with the textbook formulas on any layout.
+        #[test]
+        fn kernels_match_the_formulas(
+            outer in 1usize..4, len in 1usize..20, inner in 1usize..12, seed in 0u64..1000,
+        ) {
+            let n = outer * len * inner;
+            let mut rng = tvve_geom::SeededRng::new(seed);
+            let x: Vec<f32> = (0..n).map(|_| rng.uniform(-8.0, 8.0) as f32).collect();
+            let g: Vec<f32> = (0..n).map(|_| rng.uniform(-1.0, 1.0) as f32).collect();
+            let y = forward(&x, len, inner);
+            let dx = backward(&y, &g, len, inner);
+            for o in 0..outer {
+                for i in 0..inner {
+                    let at = |k: usize| o * len * inner + k * inner + i;
+                    let m = (0..len).map(|k| x[at(k)]).fold(f32::NEG_INFINITY, f32::max);
+                    let z: f64 = (0..len).map(|k| ((x[at(k)] - m) as f64).exp()).sum();
+                    let dot: f64 = (0..len).map(|k| (g[at(k)] * y[at(k)]) as f64).sum();
+                    for k in 0..len {
+                        let want = ((x[at(k)] - m) as f64).exp() / z;
+                        prop_assert!((y[at(k)] as f64 - want).abs() < 1e-6);
+                        let want_dx = y[at(k)] as f64 * (g[at(k)] as f64 - dot);
+                        prop_assert!((dx[at(k)] as f64 - want_dx).abs() < 1e-6);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn masked_scores_get_exactly_zero_weight() {
+        let y = forward(&[0.0, -1.0e4, 1.0, -1.0e4], 4, 1);
+        assert_eq!((y[1], y[3]), (0.0, 0.0));
+        assert!((y[0] + y[2] - 1.0).abs() < 1e-6);
+    }
+}
