@@ -21,6 +21,7 @@ mod convert;
 mod demo;
 mod env;
 mod error;
+mod kinematic;
 mod object;
 mod perturb;
 mod planner;

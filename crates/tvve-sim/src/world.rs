@@ -78,6 +78,10 @@ pub struct World {
     /// Kinematic rapier bodies that follow the arm's parts, when the arm may push objects
     /// ([`World::enable_arm_contacts`]); empty otherwise.
     pub arm_bodies: Vec<(RigidBodyHandle, ColliderHandle)>,
+    /// Move the kinematic bodies (held object, arm parts) evenly across a control step's
+    /// substeps rather than all in the first, so that they push at the tool's speed; off by
+    /// default (the experts are tuned without it), a task that pushes objects turns it on.
+    pub smooth_kinematics: bool,
 }
 
 /// Where RLBench's Panda stands: on the table, behind the workspace, facing +x.
@@ -122,6 +126,7 @@ impl World {
             pressed: Vec::new(),
             variation: 0,
             arm_bodies: Vec::new(),
+            smooth_kinematics: false,
         }
     }
 
@@ -184,10 +189,11 @@ impl World {
     /// Moves the held object with the tool, then advances physics by one control step, checking
     /// that nothing blew up.
     pub fn control_step(&mut self) -> Result<(), SimError> {
+        let mut targets = Vec::new();
         if !self.arm_bodies.is_empty() {
             let parts = arm_parts(self, &self.arm.q, self.arm.finger);
             for ((body, _), part) in self.arm_bodies.iter().zip(&parts) {
-                self.physics.bodies[*body].set_next_kinematic_position(to_rapier(&part.pose()));
+                targets.push((*body, part.pose()));
             }
         }
         if let Some((i, rel)) = self.arm.held {
@@ -206,11 +212,9 @@ impl World {
                 } => self.turn_to(i, axis, pivot, travel, &carried),
                 _ => carried,
             };
-            self.physics.bodies[self.objects[i].body].set_next_kinematic_position(to_rapier(&pose));
+            targets.push((self.objects[i].body, pose));
         }
-        for _ in 0..SUBSTEPS {
-            self.physics.step();
-        }
+        crate::kinematic::step_to(self, &targets);
         self.log_presses();
         self.check_sane()
     }
