@@ -17,6 +17,14 @@ mod take_plug_out;
 mod toilet_seat_down;
 mod turn_tap;
 
+// The paper's tasks, part A (issue 16).
+mod close_jar;
+mod compose;
+mod insert_onto_square_peg;
+mod place_cups;
+mod put_item_in_drawer;
+mod reach_and_drag;
+
 pub use close_drawer::CloseDrawer;
 pub use meat_off_grill::MeatOffGrill;
 pub use open_drawer::OpenDrawer;
@@ -32,6 +40,13 @@ pub use stack_blocks::StackBlocks;
 pub use take_plug_out::TakePlugOut;
 pub use toilet_seat_down::ToiletSeatDown;
 pub use turn_tap::TurnTap;
+
+// The paper's tasks, part A (issue 16).
+pub use close_jar::CloseJar;
+pub use insert_onto_square_peg::InsertOntoSquarePeg;
+pub use place_cups::PlaceCups;
+pub use put_item_in_drawer::PutItemInDrawer;
+pub use reach_and_drag::ReachAndDrag;
 
 use tvve_geom::{Pose, Quaternion, SeededRng};
 
@@ -79,6 +94,12 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
         Box::new(MeatOffGrill),
         Box::new(PlaceWineAtRackLocation),
         Box::new(TakePlugOut),
+        // The paper's tasks, part A (issue 16).
+        Box::new(CloseJar),
+        Box::new(ReachAndDrag),
+        Box::new(InsertOntoSquarePeg),
+        Box::new(PlaceCups),
+        Box::new(PutItemInDrawer),
     ]
 }
 

@@ -1,0 +1,285 @@
+//! `put_item_in_drawer` (RLBench): a chest of three drawers (bottom, middle, top) with a block on
+//! top of it; open the named drawer and put the block inside. As RLBench's, success is the block
+//! inside that drawer. Ours: the chest is hollow (fixed boards), each drawer a front panel on a
+//! prismatic rail (the grasped part; it slides with the tool along the rail) with a floor, sides
+//! and a back welded to it, so a drawer is an open box that carries what lies in it. The chest
+//! faces the robot (the front camera sees its back). The expert: in front of the handle, grasp
+//! it, pull and let go, up turning the hand to point down, above the block, grasp it, lift, over
+//! the open drawer, down and release, and up.
+
+use nalgebra::{Matrix3, Vector3};
+use tvve_geom::{Quaternion, SeededRng};
+
+use super::compose::{contact_physics, weld, wrap};
+use super::{ExpertAction, Task, action, check_variation, pose, top_down};
+use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
+use crate::raster::Material;
+use crate::robot::{HOME, IkOptions, solve_ik};
+use crate::world::TABLE_TOP_Z;
+use crate::{SimError, World};
+
+/// Drawer names by variation.
+pub const DRAWERS: [&str; 3] = ["bottom", "middle", "top"];
+/// Half width (y) and half height of a drawer.
+const HALF_W: f64 = 0.14;
+const HALF_H: f64 = 0.025;
+/// Depth of a drawer behind its front panel.
+const DEPTH: f64 = 0.23;
+/// Height of each drawer's centre above the table.
+const DRAWER_Z: [f64; 3] = [0.12, 0.175, 0.23];
+/// Thickness of the front panel, and of the other boards.
+const PANEL: f64 = 0.012;
+const BOARD: f64 = 0.008;
+/// How far a drawer slides, and how far the expert pulls it.
+const TRAVEL: f64 = 0.2;
+const PULL: f64 = 0.16;
+/// Height of the chest.
+const CHEST_H: f64 = 0.27;
+/// Half side of the block.
+pub const ITEM_HALF: f64 = 0.02;
+
+/// The task.
+pub struct PutItemInDrawer;
+
+/// The gripper pointing along +x (at the chest) with the fingers opening vertically, in its two
+/// rolls.
+fn facing_chest(up: bool) -> Quaternion {
+    let r = if up {
+        Matrix3::from_columns(&[Vector3::z(), -Vector3::y(), Vector3::x()])
+    } else {
+        Matrix3::from_columns(&[-Vector3::z(), Vector3::y(), Vector3::x()])
+    };
+    Quaternion::from_matrix(&r)
+}
+
+/// The hand pitched down from the roll `up` of [`facing_chest`]: its long side stays along x
+/// (yaw 0 or pi), so it clears the drawer's panel while it turns.
+fn pitched(up: bool) -> Quaternion {
+    top_down(if up { 0.0 } else { std::f64::consts::PI })
+}
+
+/// Where the hand pitches down to after letting go of the handle at `p`: above the height from
+/// which it comes down on the block, so it never passes low in front of the block.
+fn lifted(p: &[f64; 3]) -> [f64; 3] {
+    [p[0], p[1], TABLE_TOP_Z + CHEST_H + 0.12]
+}
+
+/// Whether the arm reaches the handle's points in roll `up` (as `open_drawer`'s expert: the
+/// Panda's wrist limits rule one roll out near the top and bottom of the chest).
+fn roll_works(world: &World, points: &[[f64; 3]; 3], up: bool) -> bool {
+    let ik = IkOptions {
+        restarts: 16,
+        ..IkOptions::default()
+    };
+    let rotation = facing_chest(up);
+    points
+        .iter()
+        .all(|p| solve_ik(&world.kinematics, &pose(*p, rotation), &HOME, &ik).is_ok())
+}
+
+/// Adds a box by its (min, max) corners in the frame `(origin, no rotation)`.
+fn board(world: &mut World, name: String, min: [f64; 3], max: [f64; 3], colour: [f32; 3]) -> usize {
+    world.add(ObjectSpec {
+        name,
+        shape: ObjectShape::Cuboid {
+            half: std::array::from_fn(|j| (max[j] - min[j]) / 2.0),
+        },
+        material: Material::solid(colour),
+        pose: pose(
+            std::array::from_fn(|j| (max[j] + min[j]) / 2.0),
+            Quaternion::IDENTITY,
+        ),
+        role: ObjectRole::Fixed,
+    })
+}
+
+/// The inside of the named drawer as (min, max) corners, from its front panel's current pose.
+fn inside(world: &World) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let panel = world.object_pose(world.target?).translation;
+    let x0 = panel.x + PANEL / 2.0 + 0.001;
+    Some((
+        Vector3::new(x0, panel.y - HALF_W + BOARD, panel.z - HALF_H + BOARD),
+        Vector3::new(
+            x0 + DEPTH - BOARD,
+            panel.y + HALF_W - BOARD,
+            panel.z + HALF_H,
+        ),
+    ))
+}
+
+impl Task for PutItemInDrawer {
+    fn name(&self) -> &'static str {
+        "put_item_in_drawer"
+    }
+
+    fn variations(&self) -> usize {
+        DRAWERS.len()
+    }
+
+    fn instructions(&self, variation: usize) -> Vec<String> {
+        let d = DRAWERS[variation % DRAWERS.len()];
+        vec![
+            format!("put item in {d} drawer"),
+            format!("put the block away in the {d} drawer"),
+            format!("open the {d} drawer and place the block inside of it"),
+            format!("leave the block in the {d} drawer"),
+        ]
+    }
+
+    fn init(
+        &self,
+        world: &mut World,
+        rng: &mut SeededRng,
+        variation: usize,
+    ) -> Result<(), SimError> {
+        check_variation(self, variation)?;
+        contact_physics(world);
+        // The drawers' fronts stick out of the chest's front at `front` by their panel.
+        let (front, y) = (rng.uniform(0.33, 0.37), rng.uniform(-0.1, 0.1));
+        let wood = [0.55, 0.4, 0.3];
+        let (t, z0) = (BOARD, TABLE_TOP_Z);
+        let (x1, side) = (front + DEPTH + 0.012, HALF_W + 0.005);
+        // Sides, back, top and the plinth under the bottom drawer.
+        let boards = [
+            ([front, y - side - t, z0], [x1, y - side, z0 + CHEST_H]),
+            ([front, y + side, z0], [x1, y + side + t, z0 + CHEST_H]),
+            ([x1, y - side - t, z0], [x1 + t, y + side + t, z0 + CHEST_H]),
+            (
+                [front, y - side - t, z0 + CHEST_H - t],
+                [x1, y + side + t, z0 + CHEST_H],
+            ),
+            (
+                [front, y - side, z0],
+                [x1, y + side, z0 + DRAWER_Z[0] - HALF_H - 0.005],
+            ),
+        ];
+        for (k, (min, max)) in boards.into_iter().enumerate() {
+            board(world, format!("chest{k}"), min, max, wood);
+        }
+        for (k, name) in DRAWERS.iter().enumerate() {
+            let zc = z0 + DRAWER_Z[k];
+            let (p0, p1) = (front - PANEL, front);
+            let panel = world.add(ObjectSpec {
+                name: format!("drawer_{name}"),
+                shape: ObjectShape::Cuboid {
+                    half: [PANEL / 2.0, HALF_W, HALF_H],
+                },
+                material: Material::solid([0.7, 0.55, 0.42]),
+                pose: pose([(p0 + p1) / 2.0, y, zc], Quaternion::IDENTITY),
+                role: ObjectRole::Sliding {
+                    axis: [-1.0, 0.0, 0.0],
+                    travel: TRAVEL,
+                    handle: [-PANEL / 2.0 - 0.03, 0.0, 0.0],
+                },
+            });
+            // Floor, sides and back behind the panel, 1 mm apart.
+            let (a, b) = (p1 + 0.001, p1 + 0.001 + DEPTH - BOARD - 0.001);
+            let (lo, hi) = (zc - HALF_H, zc + HALF_H);
+            let parts = [
+                ([a, y - HALF_W, lo], [b, y + HALF_W, lo + BOARD]),
+                (
+                    [a, y - HALF_W, lo + BOARD + 0.001],
+                    [b, y - HALF_W + BOARD, hi],
+                ),
+                (
+                    [a, y + HALF_W - BOARD, lo + BOARD + 0.001],
+                    [b, y + HALF_W, hi],
+                ),
+                (
+                    [b + 0.001, y - HALF_W, lo],
+                    [b + 0.001 + BOARD, y + HALF_W, hi],
+                ),
+            ];
+            for (j, (min, max)) in parts.into_iter().enumerate() {
+                let part = board(
+                    world,
+                    format!("drawer_{name}_{j}"),
+                    min,
+                    max,
+                    [0.62, 0.48, 0.36],
+                );
+                weld(world, panel, part);
+            }
+            if k == variation {
+                world.target = Some(panel);
+            }
+        }
+        let item = [
+            front + rng.uniform(0.03, 0.07),
+            y + rng.uniform(-0.08, 0.08),
+        ];
+        world.add(ObjectSpec {
+            name: "item".into(),
+            shape: ObjectShape::Cuboid {
+                half: [ITEM_HALF; 3],
+            },
+            material: Material::solid([0.15, 0.45, 0.85]),
+            pose: pose(
+                [item[0], item[1], z0 + CHEST_H + ITEM_HALF + 1e-4],
+                Quaternion::from_axis_angle(Vector3::z(), rng.uniform(-0.6, 0.6)),
+            ),
+            role: ObjectRole::Graspable,
+        });
+        world.settle(40)
+    }
+
+    fn success(&self, world: &World) -> bool {
+        let (Some(item), Some((lo, hi))) = (world.find("item"), inside(world)) else {
+            return false;
+        };
+        if world.arm.held.is_some_and(|(h, _)| h == item) {
+            return false;
+        }
+        let p = world.object_pose(item).translation;
+        (0..3).all(|k| p[k] > lo[k] && p[k] < hi[k])
+    }
+
+    fn expert(&self, world: &World) -> Vec<ExpertAction> {
+        let (Some(d), Some(item)) = (world.target, world.find("item")) else {
+            return Vec::new();
+        };
+        let ObjectRole::Sliding { handle, .. } = world.objects[d].spec.role else {
+            return Vec::new();
+        };
+        let h = world.object_pose(d).transform_point(handle.into());
+        let handle_points = [
+            [h.x - 0.1, h.y, h.z],
+            [h.x, h.y, h.z],
+            [h.x - PULL, h.y, h.z],
+        ];
+        let up = [true, false]
+            .into_iter()
+            .find(|&up| roll_works(world, &handle_points, up))
+            .unwrap_or(true);
+        let pull = facing_chest(up);
+        let pitched = pitched(up);
+        let block = world.object_pose(item);
+        let b = block.translation;
+        // Hand across y over the block (it then fits between the drawer's sides): the block's
+        // face yaw nearest 90 degrees.
+        let quarter = std::f64::consts::FRAC_PI_2;
+        let yaw = super::put_block_in_bin::face_yaw(&block.rotation) + quarter;
+        let grip = top_down(wrap(yaw));
+        // Over the middle of the open drawer's part outside the chest.
+        let panel = world.object_pose(d).translation;
+        let (dx, dy) = (panel.x + (PANEL - PULL) / 2.0, panel.y);
+        let floor = h.z - HALF_H + BOARD;
+        let over = TABLE_TOP_Z + CHEST_H + 0.07;
+        vec![
+            action(handle_points[0], pull, true, false),
+            action(handle_points[1], pull, false, true),
+            // Pull, then let go (one action: RLBench moves the arm, then the gripper).
+            action(handle_points[2], pull, true, true),
+            // Up from the handle, turning the hand to point down. Without collision checks: when
+            // the straight path is out of the wrist's reach, the planner's path in joint space
+            // sweeps the hand through the panel (nothing to push: the panel is kinematic).
+            action(lifted(&handle_points[2]), pitched, true, true),
+            action([b.x, b.y, b.z + 0.08], grip, true, false),
+            action([b.x, b.y, b.z], grip, false, true),
+            action([b.x, b.y, over], grip, false, false),
+            action([dx, dy, over], grip, false, false),
+            action([dx, dy, floor + ITEM_HALF + 0.005], grip, true, true),
+            action([dx, dy, floor + ITEM_HALF + 0.12], grip, true, true),
+        ]
+    }
+}
