@@ -17,6 +17,7 @@
 mod action;
 mod arm_shape;
 mod cameras;
+mod compound;
 mod convert;
 mod demo;
 mod env;

@@ -175,14 +175,18 @@ fn slerp(a: tvve_geom::Quaternion, b: tvve_geom::Quaternion, t: f64) -> tvve_geo
 /// Whether the arm at `q` (or the object it holds) intersects anything in the scene.
 pub fn in_collision(world: &World, q: &JointVector) -> bool {
     let held = world.arm.held.map(|(i, _)| i);
-    let held_collider = held.and_then(|i| world.objects[i].collider);
+    // Every collider of the held object's body (a compound object has several).
+    let held_body = held.map(|i| world.objects[i].body);
+    let not_held = |h: ColliderHandle| {
+        held_body.is_none() || world.physics.colliders.get(h).and_then(|c| c.parent()) != held_body
+    };
     let query = world.physics.query_pipeline();
     let parts = arm_parts(world, q, world.arm.finger);
     let hits = |pose: &Pose, shape: &dyn Shape, skip_table: bool| {
         query
             .intersect_shape(to_rapier(pose), shape)
             .any(|(h, _): (ColliderHandle, _)| {
-                Some(h) != held_collider
+                not_held(h)
                     && !(skip_table && h == world.table)
                     && !world.arm_bodies.iter().any(|(_, c)| *c == h)
             })
@@ -208,9 +212,19 @@ pub fn in_collision(world: &World, q: &JointVector) -> bool {
             return true;
         }
     }
-    if let (Some(i), Some((_, rel))) = (held, world.arm.held) {
-        let pose = world.kinematics.tcp(q).compose(&rel);
-        let hit = match world.objects[i].spec.shape {
+    let Some((owner, rel)) = world.arm.held else {
+        return false;
+    };
+    // The held object and its parts, carried by the tool at `q`.
+    let carried = world.kinematics.tcp(q).compose(&rel);
+    for (i, o) in world.objects.iter().enumerate() {
+        let part = match o.part_of {
+            Some((of, part)) if of == owner => part,
+            None if i == owner => Pose::IDENTITY,
+            _ => continue,
+        };
+        let pose = carried.compose(&part);
+        let hit = match o.spec.shape {
             ObjectShape::Cuboid { half } => hits(
                 &pose,
                 &Cuboid::new(Vector::new(half[0] as f32, half[1] as f32, half[2] as f32)),

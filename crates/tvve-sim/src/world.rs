@@ -42,6 +42,9 @@ pub struct WorldObject {
     pub mask_id: u32,
     /// The pose it was created at (sliding parts move relative to it).
     pub origin: Pose,
+    /// For a part of a compound object ([`World::add_part`]): the owning object and the part's
+    /// pose in the owner's frame. Parts share the owner's rigid body.
+    pub part_of: Option<(usize, Pose)>,
 }
 
 /// The arm's state.
@@ -162,6 +165,7 @@ impl World {
             body,
             collider,
             mask_id,
+            part_of: None,
         });
         self.objects.len() - 1
     }
@@ -173,7 +177,11 @@ impl World {
 
     /// The current world pose of object `i`.
     pub fn object_pose(&self, i: usize) -> Pose {
-        from_rapier(self.physics.bodies[self.objects[i].body].position())
+        let body = from_rapier(self.physics.bodies[self.objects[i].body].position());
+        match self.objects[i].part_of {
+            Some((_, rel)) => body.compose(&rel),
+            None => body,
+        }
     }
 
     /// The tool pose.
@@ -356,8 +364,9 @@ impl World {
         }
     }
 
-    /// Attaches object `i` to the tool at its current relative pose.
+    /// Attaches object `i` (the owner, for a part) to the tool at its current relative pose.
     pub fn attach(&mut self, i: usize) {
+        let i = self.objects[i].part_of.map_or(i, |(owner, _)| owner);
         let rel = self.tcp().inverse().compose(&self.object_pose(i));
         let body = &mut self.physics.bodies[self.objects[i].body];
         if body.is_dynamic() {
