@@ -17,6 +17,14 @@ mod take_plug_out;
 mod toilet_seat_down;
 mod turn_tap;
 
+// Paper tasks, part b.
+mod assembly;
+mod light_bulb_in;
+mod place_shape_in_shape_sorter;
+mod put_money_in_safe;
+mod stack_cups;
+mod sweep_to_dustpan_of_size;
+
 pub use close_drawer::CloseDrawer;
 pub use meat_off_grill::MeatOffGrill;
 pub use open_drawer::OpenDrawer;
@@ -32,6 +40,13 @@ pub use stack_blocks::StackBlocks;
 pub use take_plug_out::TakePlugOut;
 pub use toilet_seat_down::ToiletSeatDown;
 pub use turn_tap::TurnTap;
+
+// Paper tasks, part b.
+pub use light_bulb_in::LightBulbIn;
+pub use place_shape_in_shape_sorter::PlaceShapeInShapeSorter;
+pub use put_money_in_safe::PutMoneyInSafe;
+pub use stack_cups::StackCups;
+pub use sweep_to_dustpan_of_size::SweepToDustpanOfSize;
 
 use tvve_geom::{Pose, Quaternion, SeededRng};
 
@@ -79,6 +94,12 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
         Box::new(MeatOffGrill),
         Box::new(PlaceWineAtRackLocation),
         Box::new(TakePlugOut),
+        // Paper tasks, part b.
+        Box::new(PutMoneyInSafe),
+        Box::new(LightBulbIn),
+        Box::new(PlaceShapeInShapeSorter),
+        Box::new(StackCups),
+        Box::new(SweepToDustpanOfSize),
     ]
 }
 
