@@ -24,6 +24,13 @@ mod insert_onto_square_peg;
 mod place_cups;
 mod put_item_in_drawer;
 mod reach_and_drag;
+// The paper's tasks, part B (issue 16).
+mod assembly;
+mod light_bulb_in;
+mod place_shape_in_shape_sorter;
+mod put_money_in_safe;
+mod stack_cups;
+mod sweep_to_dustpan_of_size;
 
 pub use close_drawer::CloseDrawer;
 pub use meat_off_grill::MeatOffGrill;
@@ -47,6 +54,12 @@ pub use insert_onto_square_peg::InsertOntoSquarePeg;
 pub use place_cups::PlaceCups;
 pub use put_item_in_drawer::PutItemInDrawer;
 pub use reach_and_drag::ReachAndDrag;
+// The paper's tasks, part B (issue 16).
+pub use light_bulb_in::LightBulbIn;
+pub use place_shape_in_shape_sorter::PlaceShapeInShapeSorter;
+pub use put_money_in_safe::PutMoneyInSafe;
+pub use stack_cups::StackCups;
+pub use sweep_to_dustpan_of_size::SweepToDustpanOfSize;
 
 use tvve_geom::{Pose, Quaternion, SeededRng};
 
@@ -100,6 +113,12 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
         Box::new(InsertOntoSquarePeg),
         Box::new(PlaceCups),
         Box::new(PutItemInDrawer),
+        // The paper's tasks, part B (issue 16).
+        Box::new(PutMoneyInSafe),
+        Box::new(LightBulbIn),
+        Box::new(PlaceShapeInShapeSorter),
+        Box::new(StackCups),
+        Box::new(SweepToDustpanOfSize),
     ]
 }
 
