@@ -6,8 +6,8 @@
 //! - [`Env`]: RLBench's action semantics (`[x y z qx qy qz qw gripper_open ignore_collisions]`,
 //!   planned motion with collision checks, attach-on-close grasp), observations with RLBench's
 //!   fields, five cameras rendered by a CPU rasteriser ([`raster`]).
-//! - [`task`]: fifteen tasks with variations, instructions and scripted experts;
-//!   [`record_expert`] turns an expert run into an RLBench-format episode.
+//! - [`task`]: 25 tasks (the paper's 18 RLBench tasks and 7 more) with variations,
+//!   instructions and scripted experts; [`record_expert`] turns an expert run into an RLBench-format episode.
 //! - [`Perturbation`]: Colosseum-style robustness factors; [`eval_seed`]: evaluation seeds that
 //!   no training demo uses.
 //!

@@ -62,7 +62,7 @@ fn same_seed_same_frames() {
 #[test]
 fn tasks_have_variations_and_phrasings() {
     let tasks = all_tasks();
-    assert!(tasks.len() >= 15, "{} tasks", tasks.len());
+    assert!(tasks.len() >= 25, "{} tasks", tasks.len());
     for t in tasks {
         assert!(
             t.variations() >= 2,
@@ -77,4 +77,25 @@ fn tasks_have_variations_and_phrasings() {
             assert!(p.len() >= 3, "{} variation {v}: {p:?}", t.name());
         }
     }
+}
+
+/// The paper's 18 tasks all exist, the suites label every task, and suite names expand.
+#[test]
+fn the_paper18_suite_is_complete() {
+    use tvve_sim::task::{PAPER18, expand_task_names, suite};
+    for name in PAPER18 {
+        assert!(task_by_name(name).is_some(), "{name} is missing");
+        assert_eq!(suite(name), "paper18");
+    }
+    assert_eq!(suite("reach_target"), "extra");
+    let all = all_tasks();
+    assert_eq!(
+        all.iter().filter(|t| suite(t.name()) == "paper18").count(),
+        18
+    );
+    let expanded = expand_task_names(&["turn_tap", "paper18", "reach_target"]);
+    assert_eq!(expanded.len(), 19, "{expanded:?}");
+    assert_eq!(expanded[0], "turn_tap");
+    assert_eq!(expanded.last().unwrap(), "reach_target");
+    assert_eq!(expand_task_names(&["all"]).len(), all.len());
 }

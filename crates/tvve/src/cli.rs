@@ -140,10 +140,11 @@ pub struct SimTasksArgs {
 
 #[derive(Debug, Args)]
 pub struct SimGenArgs {
-    /// Task name (see `tvve sim tasks`).
+    /// Task name (see `tvve sim tasks`), comma-separated names, or a suite: `paper18` (the
+    /// paper's 18 RLBench tasks) or `all`.
     #[arg(long)]
     pub task: String,
-    /// Number of episodes.
+    /// Number of episodes (per task).
     #[arg(long)]
     pub episodes: usize,
     /// Output dataset root.

@@ -122,6 +122,61 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
     ]
 }
 
+/// The 18 RLBench tasks of the paper's Table 1 (PerAct's multi-task set), in its order.
+pub const PAPER18: [&str; 18] = [
+    "close_jar",
+    "reach_and_drag",
+    "insert_onto_square_peg",
+    "meat_off_grill",
+    "open_drawer",
+    "place_cups",
+    "place_wine_at_rack_location",
+    "push_buttons",
+    "put_groceries_in_cupboard",
+    "put_item_in_drawer",
+    "put_money_in_safe",
+    "light_bulb_in",
+    "slide_block_to_color_target",
+    "place_shape_in_shape_sorter",
+    "stack_blocks",
+    "stack_cups",
+    "sweep_to_dustpan_of_size",
+    "turn_tap",
+];
+
+/// Which suite a task belongs to: `paper18` (the paper's tables) or `extra`.
+pub fn suite(name: &str) -> &'static str {
+    if PAPER18.contains(&name) {
+        "paper18"
+    } else {
+        "extra"
+    }
+}
+
+/// Task names with the suite names expanded: `paper18` to [`PAPER18`], `all` to every task;
+/// other names pass through (unknown ones are reported where they are looked up). Repeats are
+/// dropped, first occurrence kept.
+pub fn expand_task_names<S: AsRef<str>>(names: &[S]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut push = |n: &str| {
+        if !out.iter().any(|o| o == n) {
+            out.push(n.to_string());
+        }
+    };
+    for name in names
+        .iter()
+        .map(|n| n.as_ref().trim())
+        .filter(|n| !n.is_empty())
+    {
+        match name {
+            "paper18" => PAPER18.iter().for_each(|n| push(n)),
+            "all" => all_tasks().iter().for_each(|t| push(t.name())),
+            other => push(other),
+        }
+    }
+    out
+}
+
 /// The task called `name`.
 pub fn task_by_name(name: &str) -> Option<Box<dyn Task>> {
     all_tasks().into_iter().find(|t| t.name() == name)

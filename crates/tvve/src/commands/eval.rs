@@ -35,7 +35,8 @@ pub struct EvalArgs {
     /// Evaluate a baseline instead of a run: `expert` (the scripted expert) or `random`.
     #[arg(long)]
     pub policy: Option<String>,
-    /// Tasks, comma-separated (default: the run's training tasks; every task for baselines).
+    /// Tasks, comma-separated, or a suite: `paper18` (the paper's 18 RLBench tasks), `all`
+    /// (default: the run's training tasks; every task for baselines).
     #[arg(long, value_delimiter = ',')]
     pub tasks: Vec<String>,
     /// Episodes per task and repeat (RLBench: 25).
@@ -103,7 +104,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 .map(|t| t.name().to_string())
                 .collect()
         } else {
-            args.tasks.clone()
+            tvve_sim::task::expand_task_names(&args.tasks)
         };
         let options = options(args, tasks, bounds);
         let report = run_one(policy.as_mut(), &options, suite, "-")?;
@@ -125,7 +126,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         let tasks = if args.tasks.is_empty() {
             run.tasks.clone()
         } else {
-            args.tasks.clone()
+            tvve_sim::task::expand_task_names(&args.tasks)
         };
         let first_views = parse_views(&args.views[0])?;
         let mut policy = ModelPolicy::new(run, first_views, bounds).with_traces(1, TRACE_STEPS);

@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::json;
 use tvve_data::{RgbImage, write_episode, write_rgb_png};
-use tvve_sim::task::{Task, all_tasks, task_by_name};
+use tvve_sim::task::{Task, all_tasks, expand_task_names, suite, task_by_name};
 use tvve_sim::{EVAL_SEED_BASE, Env, EnvOptions, Perturbation, is_training_seed, record_expert};
 
 use crate::cli::{BenchSimArgs, SimGenArgs, SimShowArgs, SimTasksArgs};
@@ -42,7 +42,7 @@ fn perturbations(names: &[String]) -> Result<Vec<Perturbation>> {
 pub fn tasks(args: &SimTasksArgs) -> Result<()> {
     let list: Vec<_> = all_tasks()
         .iter()
-        .map(|t| json!({"name": t.name(), "variations": t.variations(), "example_instruction": t.instructions(0)[0]}))
+        .map(|t| json!({"name": t.name(), "suite": suite(t.name()), "variations": t.variations(), "example_instruction": t.instructions(0)[0]}))
         .collect();
     let factors: Vec<_> = Perturbation::ALL.iter().map(|p| p.name()).collect();
     if args.json {
@@ -50,8 +50,9 @@ pub fn tasks(args: &SimTasksArgs) -> Result<()> {
     } else {
         for t in all_tasks() {
             eprintln!(
-                "{:<16} {} variations   e.g. \"{}\"",
+                "{:<28} {:<8} {} variations   e.g. \"{}\"",
                 t.name(),
+                suite(t.name()),
                 t.variations(),
                 t.instructions(0)[0]
             );
@@ -60,8 +61,30 @@ pub fn tasks(args: &SimTasksArgs) -> Result<()> {
     Ok(())
 }
 
-/// `tvve sim gen --task T --episodes N --out DIR [--seed S] [--variation V]`.
+/// `tvve sim gen --task T --episodes N --out DIR [--seed S] [--variation V]`; `T` may be a
+/// comma-separated list or a suite (`paper18`, `all`), each task written beside the others.
 pub fn gen_demos(args: &SimGenArgs) -> Result<()> {
+    let names = expand_task_names(&args.task.split(',').collect::<Vec<_>>());
+    if names.len() == 1 {
+        return gen_task(args, &names[0]);
+    }
+    for name in &names {
+        task(name)?;
+    }
+    for name in &names {
+        gen_task(args, name)?;
+    }
+    Ok(())
+}
+
+/// `tvve sim gen` for one task.
+fn gen_task(args: &SimGenArgs, name: &str) -> Result<()> {
+    let args = &SimGenArgs {
+        task: name.to_string(),
+        perturb: args.perturb.clone(),
+        out: args.out.clone(),
+        ..*args
+    };
     let t = task(&args.task)?;
     if let Some(v) = args.variation
         && v >= t.variations()
