@@ -396,7 +396,8 @@ pub struct BenchSimArgs {
     /// Print one JSON document on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Task to play.
+    /// Task to play, comma-separated tasks, or a suite (`paper18`, `all`): each is timed and the
+    /// slowest reported (its fields at the top level of `--json`, every task under `tasks`).
     #[arg(long, default_value = "pick_and_lift")]
     pub task: String,
     /// Episodes to time.
