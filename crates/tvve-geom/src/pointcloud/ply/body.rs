@@ -72,10 +72,12 @@ impl Layout {
         Ok(lay)
     }
 
-    /// The point and colour from the raw values of x, y, z, r, g, b.
+    /// The point and colour from the raw values of x, y, z, r, g, b (a NaN colour is 0, as the
+    /// writer writes it; `clamp` would keep it NaN).
     pub(super) fn point(&self, v: [f32; 6]) -> ([f32; 3], [f32; 3]) {
+        let unit = |c: f32| if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
         let rgb = match self.colour_div {
-            Some(d) => std::array::from_fn(|k| (v[3 + k] / d[k]).clamp(0.0, 1.0)),
+            Some(d) => std::array::from_fn(|k| unit(v[3 + k] / d[k])),
             None => GREY,
         };
         ([v[0], v[1], v[2]], rgb)

@@ -9,8 +9,10 @@ use std::path::{Path, PathBuf};
 
 use super::{Frame, PointCloud, World};
 
-/// The most points reserved up front, whatever the header claims (it is outside data).
-const MAX_RESERVE: usize = 1 << 20;
+/// The most points reserved up front, whatever the header claims (it is outside data): a header
+/// announcing billions of vertices must not allocate before they are read. Larger clouds grow
+/// as their records arrive (doubling, so a 65k-point file reallocates four times).
+const MAX_RESERVE: usize = 1 << 12;
 /// The longest text line accepted, so that a file without newlines cannot exhaust memory.
 const MAX_LINE: usize = 1 << 20;
 /// Buffer size for file i/o and for decoding the binary body.
@@ -125,7 +127,7 @@ pub fn read_ply(path: &Path) -> Result<PointCloud<World>, PlyError> {
 /// Reads `ascii`, `binary_little_endian` and `binary_big_endian` 1.0. Of the `vertex` element,
 /// `x`, `y`, `z` (any scalar type) are required; colours come from `red`/`green`/`blue`, `r`/`g`/`b`
 /// or `diffuse_red`/`diffuse_green`/`diffuse_blue` of type uchar (/255), ushort (/65535) or
-/// float/double (taken as 0..1), clamped to [0, 1]. Without a full colour triple every point is
+/// float/double (taken as 0..1), clamped to [0, 1] (NaN is 0). Without a full colour triple every point is
 /// grey (0.5). Other vertex properties are skipped, as are scalar-only elements before `vertex`;
 /// elements after it are not read. NaN/inf coordinates are kept (see `drop_non_finite`).
 pub fn read_ply_from(reader: impl BufRead, name: &Path) -> Result<PointCloud<World>, PlyError> {
