@@ -34,11 +34,10 @@ fn error(what: &str, path: &str, e: &serde_json::Error) -> ApiError {
     let missing = message
         .strip_prefix("missing field `")
         .and_then(|m| m.split('`').next());
-    let field = match (path, missing) {
-        (".", Some(m)) => Some(m.to_string()),
-        (p, Some(m)) => Some(format!("{p}.{m}")),
-        (".", None) => None,
-        (p, None) => Some(p.to_string()),
+    let field = match (named_path(path), missing) {
+        (Some(p), Some(m)) => Some(format!("{p}.{m}")),
+        (None, Some(m)) => Some(m.to_string()),
+        (p, None) => p,
     };
     match e.classify() {
         Category::Data => ApiError::invalid(field.unwrap_or_else(|| what.to_string()), message),
@@ -54,6 +53,17 @@ fn error(what: &str, path: &str, e: &serde_json::Error) -> ApiError {
             )
         }
     }
+}
+
+/// `path` up to its first segment that names nothing: `?` (serde's mark for a key it could
+/// not read, as in a body cut off inside a key) or an empty key (`{"": 1}`). `cameras[0].?`
+/// names `cameras[0]`; `.`, `?` and `` name no field (the caller names the document).
+fn named_path(path: &str) -> Option<String> {
+    let known: Vec<&str> = path
+        .split('.')
+        .take_while(|s| !s.is_empty() && !s.starts_with('?'))
+        .collect();
+    (!known.is_empty()).then(|| known.join("."))
 }
 
 #[cfg(test)]
@@ -119,5 +129,15 @@ mod tests {
 
         let e = decode_json(b"{\"cameras\": [").unwrap_err();
         assert_eq!(e.status, StatusCode::BAD_REQUEST);
+
+        // Found by the fuzzer: a key serde cannot name was reported as field `?` or ``.
+        let e = decode_json(b"{\"\"cameras\": []}").unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("body"), "{e}");
+        assert!(e.message.contains("unknown field ``"), "{e}");
+        let cut = request(CAMERA);
+        let e = decode_json(&cut.as_bytes()[..cut.find("width").unwrap() + 2]).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("cameras[0]"), "{e}");
+        let e = decode_json(b"{\"cam").unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("body"), "{e}");
     }
 }
