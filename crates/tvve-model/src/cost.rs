@@ -105,4 +105,30 @@ mod tests {
         let expert_heads = 2 * 3 * 196 * 128 * 4 * 8; // only the gate-expert projection grows
         assert!(grow <= expert_heads as u64, "{grow}");
     }
+
+    /// The largest config `validate` accepts, both heads: the estimate must not overflow (a
+    /// fuzzed `image_size = 65536` did, before the config had limits).
+    #[test]
+    fn the_largest_valid_config_does_not_overflow() {
+        let mut c = ModelConfig::paper();
+        (c.image_size, c.patch_size, c.patch_channels) = (1024, 16, 1024);
+        (c.width, c.depth, c.heads, c.ff_mult) = (4096, 64, 256, 16);
+        (c.feature_channels, c.search_grid, c.num_tasks) = (1024, 1024, 4096);
+        let m = &mut c.moe;
+        (m.layers, m.experts, m.gates, m.top_k, m.expert_ff_mult) = (16, 256, 256, 256, 16);
+        (c.mvep.views, c.mvep.points, c.mvep.hidden) = (16, 1 << 16, 4096);
+        (
+            c.head.width,
+            c.head.layers,
+            c.head.heads,
+            c.head.rotation_bins,
+        ) = (4096, 64, 256, 360);
+        (c.text.max_tokens, c.text.embedding_dim) = (512, 4096);
+        for kind in [HeadKind::Autoregressive, HeadKind::Rvt2] {
+            c.head.kind = kind;
+            c.validate().unwrap();
+            let m = step_macs(&c);
+            assert!(m.total() > step_macs(&ModelConfig::paper()).total());
+        }
+    }
 }

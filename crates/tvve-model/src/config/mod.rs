@@ -1,13 +1,15 @@
 //! Model configuration: the `small` and `paper` presets and TOML files users copy and edit.
 //!
 //! Every section rejects unknown keys, so a typo in a hand-edited file is an error that names
-//! the key instead of a silently ignored setting.
+//! the key instead of a silently ignored setting; [`ModelConfig::validate`] checks the values.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use crate::ModelError;
+
+mod validate;
 
 /// The whole model: both MVTs, TaskMoE, MVEP, the action head, the text encoder.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -318,9 +320,16 @@ impl ModelConfig {
 
     /// Reads and validates a TOML file.
     pub fn from_toml_file(path: &Path) -> Result<Self, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        let bytes = std::fs::read(path).map_err(|e| ModelError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| ModelError::Config {
+            source_name: path.display().to_string(),
+            message: format!(
+                "not UTF-8 text (byte {} is not valid UTF-8)",
+                e.utf8_error().valid_up_to()
+            ),
         })?;
         Self::from_toml_str(&text).map_err(|e| match e {
             ModelError::Config { message, .. } => ModelError::Config {
@@ -344,108 +353,6 @@ impl ModelConfig {
     /// The TOML text of this configuration.
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("a ModelConfig always serialises")
-    }
-
-    /// Checks the relations between fields, naming the offending one.
-    pub fn validate(&self) -> Result<(), ModelError> {
-        let bad = |field: &str, value: String, why: &str| {
-            Err(ModelError::Config {
-                source_name: self.name.clone(),
-                message: format!("{field} = {value}: {why}"),
-            })
-        };
-        if self.patch_size == 0 || !self.image_size.is_multiple_of(self.patch_size) {
-            return bad(
-                "image_size",
-                self.image_size.to_string(),
-                &format!(
-                    "must be a positive multiple of patch_size {}",
-                    self.patch_size
-                ),
-            );
-        }
-        if self.heads == 0 || !self.width.is_multiple_of(self.heads) {
-            return bad("heads", self.heads.to_string(), "must divide width");
-        }
-        let wanted_proprio = 3 + self.proprio_time as usize;
-        if self.proprio_dim != wanted_proprio {
-            return bad(
-                "proprio_dim",
-                self.proprio_dim.to_string(),
-                &format!(
-                    "must be {wanted_proprio} with proprio_time = {} (gripper open, two fingers{})",
-                    self.proprio_time,
-                    if self.proprio_time { ", time step" } else { "" }
-                ),
-            );
-        }
-        if self.head.teacher_noise_bins * 2 >= self.head.rotation_bins {
-            return bad(
-                "head.teacher_noise_bins",
-                self.head.teacher_noise_bins.to_string(),
-                "must be below half of head.rotation_bins",
-            );
-        }
-        if self.depth < 2 || !self.depth.is_multiple_of(2) {
-            return bad("depth", self.depth.to_string(), "must be even and >= 2");
-        }
-        if !self.patch_channels.is_multiple_of(4) || self.patch_channels == 0 {
-            return bad(
-                "patch_channels",
-                self.patch_channels.to_string(),
-                "must be a positive multiple of 4 (GroupNorm(4))",
-            );
-        }
-        if self.num_tasks == 0 {
-            return bad("num_tasks", "0".into(), "must be positive");
-        }
-        if self.zoom.is_nan() || self.zoom <= 0.0 {
-            return bad("zoom", self.zoom.to_string(), "must be positive");
-        }
-        let m = &self.moe;
-        if m.enabled && (m.experts == 0 || m.gates == 0 || m.top_k == 0 || m.top_k > m.experts) {
-            return bad(
-                "moe.top_k",
-                m.top_k.to_string(),
-                "needs 1 <= top_k <= experts and at least one gate",
-            );
-        }
-        if m.enabled && !self.width.is_multiple_of(self.heads) {
-            return bad(
-                "moe",
-                "heads".into(),
-                "cross-attention heads must divide width",
-            );
-        }
-        let v = &self.mvep;
-        if v.views == 0 {
-            return bad("mvep.views", "0".into(), "needs at least one view");
-        }
-        if !(v.r_min > 0.0 && v.r_max > v.r_min) {
-            return bad(
-                "mvep.r_min",
-                format!("{} (r_max {})", v.r_min, v.r_max),
-                "needs 0 < r_min < r_max",
-            );
-        }
-        if self.head.heads == 0 || !self.head.width.is_multiple_of(self.head.heads) {
-            return bad(
-                "head.heads",
-                self.head.heads.to_string(),
-                "must divide head.width",
-            );
-        }
-        if self.head.rotation_bins < 2 {
-            return bad(
-                "head.rotation_bins",
-                self.head.rotation_bins.to_string(),
-                "must be >= 2",
-            );
-        }
-        if self.text.max_tokens == 0 {
-            return bad("text.max_tokens", "0".into(), "must be positive");
-        }
-        Ok(())
     }
 
     /// Patches along one side of a view.
