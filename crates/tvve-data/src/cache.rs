@@ -280,6 +280,12 @@ fn decode_sample(r: &mut Reader, s: &mut TrainingSample) -> Option<()> {
     let n = r.u32()? as usize;
     let lo = [r.f32()?, r.f32()?, r.f32()?];
     let step = [r.f32()?, r.f32()?, r.f32()?];
+    // What `quantiser` writes: finite, with a finite top level (else every point is inf/NaN).
+    let valid =
+        |a: usize| lo[a].is_finite() && step[a] > 0.0 && (lo[a] + LEVELS * step[a]).is_finite();
+    if !(0..3).all(valid) {
+        return None;
+    }
     let xyz = r.take(n.checked_mul(6)?)?;
     let rgb = r.take(n.checked_mul(3)?)?;
     // v / 255 exactly as the PNG path computes it, by table.

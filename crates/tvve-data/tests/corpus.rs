@@ -2,12 +2,12 @@
 //! `tests/corpus/make_corpus.py`), each with the error its reader must give
 //! (`tests/corpus/expected.tsv`: file, parser, expected substring). Parsers: `pickle`
 //! ([`read_pickle`]), `png` (both [`decode_depth_png`] and [`decode_mask_png`]), `depth` (only
-//! the depth reader).
+//! the depth reader), `cache` ([`SampleCache::open`], then every sample).
 
 use std::path::Path;
 
 use tvve_data::pickle::read_pickle;
-use tvve_data::{decode_depth_png, decode_mask_png};
+use tvve_data::{SampleCache, decode_depth_png, decode_mask_png};
 
 #[test]
 fn every_corpus_input_gives_its_error() {
@@ -39,6 +39,12 @@ fn every_corpus_input_gives_its_error() {
                     .map(|_| ())
                     .map_err(|e| e.to_string()),
             ],
+            "cache" => vec![
+                SampleCache::open(&root.join(file))
+                    .and_then(|c| c.samples())
+                    .map(|_| ())
+                    .map_err(|e| e.to_string()),
+            ],
             other => panic!("unknown parser {other} in {line}"),
         }
         .into_iter()
@@ -57,7 +63,7 @@ fn every_corpus_input_gives_its_error() {
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
     assert!(checked.len() >= 30, "{} corpus entries", checked.len());
     // Every file of the corpus is in the manifest.
-    for sub in ["pickle", "png"] {
+    for sub in ["pickle", "png", "cache"] {
         for entry in std::fs::read_dir(root.join(sub)).unwrap() {
             let name = format!("{sub}/{}", entry.unwrap().file_name().to_string_lossy());
             assert!(checked.contains(&name), "{name} is not in expected.tsv");

@@ -1,7 +1,8 @@
 """Writes the hand-made bad inputs of tests/corpus/ and their manifest, expected.tsv.
 
-Each entry is bytes written by hand (pickle opcodes, PNG chunks) and the substring of the error
-that the reader must give for it; tests/corpus.rs checks every file against the manifest.
+Each entry is bytes written by hand (pickle opcodes, PNG chunks, sample-cache records) and the
+substring of the error that the reader must give for it; tests/corpus.rs checks every file
+against the manifest.
 Run from anywhere: python3 crates/tvve-data/tests/corpus/make_corpus.py (no third-party modules).
 """
 
@@ -124,14 +125,91 @@ PNGS = [
 ]
 
 
+# ---- sample caches: (name, bytes, expected substring of the DataError::Cache) ----
+
+M64 = (1 << 64) - 1
+
+
+def checksum(data):
+    """cache.rs's checksum: multiply-rotate over little-endian 8-byte words, then the rest."""
+    k, h = 0x9E3779B97F4A7C15, 0xCBF29CE484222325 ^ len(data)
+
+    def step(h, w):
+        h = ((h ^ w) * k) & M64
+        return ((h << 29) | (h >> 35)) & M64
+    n = len(data) // 8 * 8
+    for i in range(0, n, 8):
+        h = step(h, struct.unpack("<Q", data[i:i + 8])[0])
+    for b in data[n:]:
+        h = step(h, b)
+    return h
+
+
+def s32(text):
+    return struct.pack("<I", len(text)) + text
+
+
+def sample_body(points=2, lo=(0.0, 0.0, 0.0), step=(0.01, 0.01, 0.01), n=None):
+    """A record body as cache.rs encodes a sample: task, variation, instructions, frame,
+    keyframe, step, proprio, action, then the cloud (count, lo, step, u16 xyz, u8 rgb)."""
+    body = s32(b"close_jar") + struct.pack("<q", 0) + struct.pack("<I", 1) + s32(b"close the jar")
+    body += struct.pack("<III", 4, 9, 2) + struct.pack("<3f", 1.0, 0.04, 0.04)
+    body += struct.pack("<9d", 0.1, -0.2, 0.9, 0, 1, 0, 0, 1, 0)
+    body += struct.pack("<I", points if n is None else n) + struct.pack("<6f", *lo, *step)
+    return body + b"\x01\x00" * 3 * points + b"\x80" * 3 * points
+
+
+def record(body, length=None, sum_=None):
+    return (struct.pack("<Q", len(body) if length is None else length)
+            + struct.pack("<Q", checksum(body) if sum_ is None else sum_) + body)
+
+
+def cache(records, magic=b"TVVESMPL", version=3, count=None, payload=None, table_sum=None, offsets=None):
+    if offsets is None:
+        offsets, at = [], 8 * len(records)
+        for r in records:
+            offsets.append(at)
+            at += len(r)
+    table = b"".join(struct.pack("<Q", o) for o in offsets)
+    body = table + b"".join(records)
+    head = magic + struct.pack("<II", version, len(records) if count is None else count)
+    head += struct.pack("<Q", len(body) if payload is None else payload)
+    head += struct.pack("<Q", checksum(table) if table_sum is None else table_sum)
+    return head + body
+
+
+GOOD_RECORD = record(sample_body())
+CACHES = [
+    ("empty", b"", "not a tvve sample cache"),
+    ("wrong_magic", cache([GOOD_RECORD], magic=b"TVVEJUNK"), "not a tvve sample cache"),
+    ("version_2", cache([GOOD_RECORD], version=2), "cache version 2, this build reads 3"),
+    ("payload_length_wrong", cache([GOOD_RECORD], payload=1000), "truncated: header says 1000 payload bytes"),
+    ("count_2_pow_32_minus_1", cache([GOOD_RECORD], count=0xFFFF_FFFF), "truncated: header says"),
+    ("index_checksum_wrong", cache([GOOD_RECORD], table_sum=12345), "checksum mismatch in the sample index"),
+    ("offset_past_end", cache([GOOD_RECORD], offsets=[1 << 40]), "sample 0 is truncated"),
+    ("record_length_2_pow_64_minus_1", cache([record(sample_body(), length=M64)]), "sample 0 is truncated"),
+    ("record_checksum_wrong", cache([record(sample_body(), sum_=7)]), "sample 0: checksum mismatch"),
+    ("point_count_2_pow_32_minus_1", cache([record(sample_body(n=0xFFFF_FFFF))]), "sample 0 is malformed"),
+    ("task_length_2_pow_32_minus_1", cache([record(struct.pack("<I", 0xFFFF_FFFF) + sample_body()[4:])]),
+     "sample 0 is malformed"),
+    ("second_sample_cut", cache([GOOD_RECORD, GOOD_RECORD[:-5]]), "sample 1 is truncated"),
+    # Found by the fuzzer (with the checksums recomputed): a NaN quantiser step, or one whose
+    # top level overflows, decoded into non-finite points.
+    ("quantiser_nan", cache([record(sample_body(step=(0.01, float("nan"), 0.01)))]), "sample 0 is malformed"),
+    ("quantiser_top_inf", cache([record(sample_body(lo=(3e38, 0, 0), step=(1e35, 0.01, 0.01)))]),
+     "sample 0 is malformed"),
+]
+
+
 def main():
     lines = ["# file\tparser\texpected error substring (written by make_corpus.py)"]
-    for sub, entries, parser in (("pickle", PICKLES, "pickle"), ("png", PNGS, "png")):
+    for sub, entries, parser in (("pickle", PICKLES, "pickle"), ("png", PNGS, "png"),
+                                 ("cache", CACHES, "cache")):
         os.makedirs(os.path.join(HERE, sub), exist_ok=True)
         for old in os.listdir(os.path.join(HERE, sub)):
             os.remove(os.path.join(HERE, sub, old))
         for name, data, expected in entries:
-            ext = "pkl" if parser == "pickle" else "png"
+            ext = {"pickle": "pkl", "png": "png", "cache": "tvvecache"}[parser]
             rel = f"{sub}/{name}.{ext}"
             with open(os.path.join(HERE, rel), "wb") as f:
                 f.write(data)
@@ -140,7 +218,7 @@ def main():
             lines.append(f"{rel}\t{kind}\t{expected}")
     with open(os.path.join(HERE, "expected.tsv"), "w") as f:
         f.write("\n".join(lines) + "\n")
-    print(f"{len(PICKLES)} pickles, {len(PNGS)} PNGs")
+    print(f"{len(PICKLES)} pickles, {len(PNGS)} PNGs, {len(CACHES)} caches")
 
 
 if __name__ == "__main__":
