@@ -26,7 +26,7 @@ impl Attention {
     /// Four `d x d` projections, initialised as burn-nn's (Kaiming uniform, gain 1/sqrt(3)).
     pub fn new(d: usize, heads: usize, device: &Device) -> Self {
         assert!(
-            heads > 0 && d % heads == 0,
+            heads > 0 && d.is_multiple_of(heads),
             "width {d} is not a multiple of {heads} heads"
         );
         let linear = LinearConfig::new(d, d).with_initializer(Initializer::KaimingUniform {
