@@ -13,8 +13,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use burn::module::Module;
-use burn::store::{ModuleRecord, ModuleSnapshot, SafetensorsStore};
-use burn::tensor::Bytes;
+use burn::store::{ModuleRecord, ModuleSnapshot, SafetensorsStore, burn_pack};
+use burn::tensor::{Bytes, DType};
 use serde::{Deserialize, Serialize};
 use tvve_model::pipeline::Tvve;
 
@@ -91,12 +91,55 @@ pub fn model_record_bytes(model: &Tvve) -> Result<Vec<u8>, TrainError> {
     Ok(bytes.to_vec())
 }
 
-/// Loads a burnpack record (weights and parameter ids) into `model`.
+/// Loads the weights of checkpoint folder `dir` (its `model.burnpack`) into `model`; errors
+/// name the file.
+pub fn load_weights(model: Tvve, dir: &Path) -> Result<Tvve, TrainError> {
+    let path = dir.join("model.burnpack");
+    let bytes = fs::read(&path).map_err(|e| TrainError::io(&path, e))?;
+    load_model_record(model, bytes, &path)
+}
+
+/// Loads a burnpack record (weights and parameter ids) into `model`; `origin` names it in
+/// errors.
 pub fn load_model_record(model: Tvve, bytes: Vec<u8>, origin: &Path) -> Result<Tvve, TrainError> {
     let bad =
-        |e: burn::store::RecordError| TrainError::Checkpoint(format!("{}: {e}", origin.display()));
-    let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes)).map_err(bad)?;
-    model.try_load_record(record).map_err(bad)
+        |e: &dyn std::fmt::Display| TrainError::Checkpoint(format!("{}: {e}", origin.display()));
+    // Shared, so that the second reader below costs no copy.
+    let bytes = Bytes::from_bytes_vec(bytes).shared();
+    // burn loads a tensor of another dtype into a float parameter with a panic ("Expected
+    // float dtype, got I32": one corrupted letter of the metadata), so the dtypes are checked
+    // first. Reading is lazy: only the header and metadata are parsed, tensors are views.
+    let tensors = burn_pack::Reader::from_bytes(bytes.clone())
+        .and_then(burn_pack::Reader::into_tensors)
+        .map_err(|e| bad(&e))?;
+    let dtypes = float_dtypes(&model);
+    if let Some(t) = tensors.iter().find(|t| !dtypes.contains(&t.dtype)) {
+        return Err(bad(&format!(
+            "tensor `{}` is {:?}, the model's parameters are {dtypes:?}",
+            t.name, t.dtype
+        )));
+    }
+    let record = ModuleRecord::from_bytes(bytes).map_err(|e| bad(&e))?;
+    model.try_load_record(record).map_err(|e| bad(&e))
+}
+
+/// The dtypes of a module's float parameters.
+fn float_dtypes<M: Module>(model: &M) -> Vec<DType> {
+    struct Dtypes(Vec<DType>);
+    impl burn::module::ModuleVisitor for Dtypes {
+        fn visit_float<const D: usize>(
+            &mut self,
+            param: &burn::module::Param<burn::tensor::Tensor<D>>,
+        ) {
+            let dtype = param.val().dtype();
+            if !self.0.contains(&dtype) {
+                self.0.push(dtype);
+            }
+        }
+    }
+    let mut d = Dtypes(Vec::new());
+    model.visit(&mut d);
+    d.0
 }
 
 /// The folder of the checkpoint at `step`.
@@ -192,8 +235,20 @@ fn pointed(run: &Path, pointer_name: &str) -> Result<Option<PathBuf>, TrainError
     if !pointer.is_file() {
         return Ok(None);
     }
-    let name = fs::read_to_string(&pointer).map_err(|e| TrainError::io(&pointer, e))?;
-    let dir = run.join("checkpoints").join(name.trim());
+    let bytes = fs::read(&pointer).map_err(|e| TrainError::io(&pointer, e))?;
+    let bad = |why: String| TrainError::Checkpoint(format!("{}: {why}", pointer.display()));
+    let name = std::str::from_utf8(&bytes)
+        .map_err(|e| bad(format!("not UTF-8 text (byte {})", e.valid_up_to())))?
+        .trim();
+    // One folder of `checkpoints/`: a corrupted pointer must not lead out of the run.
+    if name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\', '\0']) {
+        let shown: String = name.chars().take(80).collect();
+        return Err(bad(format!(
+            "`{}` is not the name of a checkpoint folder",
+            shown.escape_debug()
+        )));
+    }
+    let dir = run.join("checkpoints").join(name);
     for file in CHECKPOINT_FILES {
         if !dir.join(file).is_file() {
             return Err(TrainError::Checkpoint(format!(

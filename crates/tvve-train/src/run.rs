@@ -76,13 +76,10 @@ impl TrainedRun {
                 message: "not a folder".into(),
             });
         }
-        let config_path = dir.join("config.toml");
-        if !config_path.is_file() {
+        if !dir.join("config.toml").is_file() {
             return Err(missing("config.toml"));
         }
-        let config = ModelConfig::from_toml_file(&config_path)?;
-        let vocabulary: Vocabulary = read_json(&dir.join("vocabulary.json"))?;
-        let tasks: Vec<String> = read_json(&dir.join("tasks.json"))?;
+        let (config, vocabulary, tasks) = read_run_files(dir)?;
         let checkpoint = match choice {
             CheckpointChoice::Latest => {
                 checkpoint::latest(dir)?.ok_or_else(|| missing("checkpoints/latest"))?
@@ -94,11 +91,7 @@ impl TrainedRun {
             })?,
         };
         let model = Tvve::new(&config, vocabulary.len(), device);
-        let model = checkpoint::load_model_record(
-            model,
-            checkpoint::read_file(&checkpoint, "model.burnpack")?,
-            &checkpoint,
-        )?;
+        let model = checkpoint::load_weights(model, &checkpoint)?;
         Ok(TrainedRun {
             dir: dir.to_path_buf(),
             config,
@@ -191,6 +184,36 @@ pub fn write_run_files(
         &dir.join("tasks.json"),
         &json(serde_json::to_string_pretty(tasks)),
     )
+}
+
+/// The config, vocabulary and task list of run folder `dir` (what [`write_run_files`] wrote),
+/// checked against each other: the tasks are distinct, non-empty and no more than the config's
+/// `num_tasks` (a task's index selects a row of the model's task embedding).
+pub fn read_run_files(dir: &Path) -> Result<(ModelConfig, Vocabulary, Vec<String>), TrainError> {
+    let config_path = dir.join("config.toml");
+    let config = ModelConfig::from_toml_file(&config_path)?;
+    let vocabulary: Vocabulary = read_json(&dir.join("vocabulary.json"))?;
+    let path = dir.join("tasks.json");
+    let tasks: Vec<String> = read_json(&path)?;
+    let bad = |message: String| TrainError::Data {
+        path: path.display().to_string(),
+        message,
+    };
+    if tasks.is_empty() || tasks.len() > config.num_tasks {
+        return Err(bad(format!(
+            "{} tasks, but {} has room for 1..={} (num_tasks)",
+            tasks.len(),
+            config_path.display(),
+            config.num_tasks
+        )));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for (i, t) in tasks.iter().enumerate() {
+        if t.trim().is_empty() || !seen.insert(t) {
+            return Err(bad(format!("task {i} `{t}` is empty or repeated")));
+        }
+    }
+    Ok((config, vocabulary, tasks))
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, TrainError> {

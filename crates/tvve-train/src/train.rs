@@ -165,17 +165,14 @@ pub fn train_supervised(
     if let Some(dir) = resume_from {
         let state = checkpoint::read_state(&dir)?;
         if state.stage == stage {
-            model = checkpoint::load_model_record(
-                model,
-                checkpoint::read_file(&dir, "model.burnpack")?,
-                &dir,
-            )?;
+            model = checkpoint::load_weights(model, &dir)?;
+            let path = dir.join("optimizer.burnpack");
             optim = optim
                 .from_bytes(burn::tensor::Bytes::from_bytes_vec(checkpoint::read_file(
                     &dir,
                     "optimizer.burnpack",
                 )?))
-                .map_err(|e| TrainError::Checkpoint(format!("{}: {e}", dir.display())))?;
+                .map_err(|e| TrainError::Checkpoint(format!("{}: {e}", path.display())))?;
             start = state.step;
         }
     }

@@ -17,10 +17,46 @@ pub const PAD: usize = 0;
 /// Id of words not seen in training.
 pub const UNK: usize = 1;
 
-/// A word-level vocabulary: `[PAD, UNK, words in sorted order]`.
+/// A word-level vocabulary: `[PAD, UNK, words in sorted order]`. Deserialising checks that
+/// form (a run's `vocabulary.json` is outside data, and [`Vocabulary::id`] relies on it).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "VocabularyFile")]
 pub struct Vocabulary {
     words: Vec<String>,
+}
+
+/// The serialised form of a [`Vocabulary`], before its checks.
+#[derive(Deserialize)]
+struct VocabularyFile {
+    words: Vec<String>,
+}
+
+impl TryFrom<VocabularyFile> for Vocabulary {
+    type Error = String;
+
+    fn try_from(file: VocabularyFile) -> Result<Self, String> {
+        let [pad, unk, rest @ ..] = file.words.as_slice() else {
+            return Err(format!(
+                "{} words: a vocabulary starts with `<pad>` and `<unk>`",
+                file.words.len()
+            ));
+        };
+        if pad != "<pad>" || unk != "<unk>" {
+            return Err(format!(
+                "starts with `{pad}`, `{unk}` instead of `<pad>`, `<unk>`"
+            ));
+        }
+        if let Some(i) = rest.windows(2).position(|w| w[0] >= w[1]) {
+            return Err(format!(
+                "words {} and {} (`{}`, `{}`) are not sorted without repeats",
+                i + 2,
+                i + 3,
+                rest[i],
+                rest[i + 1]
+            ));
+        }
+        Ok(Vocabulary { words: file.words })
+    }
 }
 
 /// An instruction as token ids with its padding mask, `max_tokens` long.
@@ -99,5 +135,28 @@ mod tests {
         assert_eq!(e.pad, vec![false, false, false, false, true, true]);
         assert_eq!(v.encode("a b c d e f g h", 3).ids.len(), 3);
         assert_eq!(v.encode("", 4).ids, vec![UNK as i64, 0, 0, 0]);
+    }
+
+    /// A `vocabulary.json` of fewer than two words made `id` panic (`words[2..]`); an unsorted
+    /// one silently mapped known words to UNK.
+    #[test]
+    fn a_malformed_vocabulary_file_is_refused() {
+        let v = Vocabulary::from_instructions(["open the drawer"]);
+        let json = serde_json::to_string(&v).unwrap();
+        assert_eq!(serde_json::from_str::<Vocabulary>(&json).unwrap(), v);
+        for (bad, says) in [
+            (r#"{"words": ["<pad>"]}"#, "1 words"),
+            (r#"{"words": ["<unk>", "<pad>"]}"#, "instead of"),
+            (
+                r#"{"words": ["<pad>", "<unk>", "the", "open"]}"#,
+                "`the`, `open`",
+            ),
+            (r#"{"words": ["<pad>", "<unk>", "a", "a"]}"#, "not sorted"),
+        ] {
+            let e = serde_json::from_str::<Vocabulary>(bad)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
     }
 }

@@ -164,11 +164,7 @@ fn from_latest(run: &std::path::Path, model: Tvve, what: &str) -> Result<Tvve> {
     let dir = checkpoint::latest(run)?
         .with_context(|| format!("{what} needs a checkpoint in {}", run.display()))?;
     eprintln!("starting from {}", dir.display());
-    Ok(checkpoint::load_model_record(
-        model,
-        checkpoint::read_file(&dir, "model.burnpack")?,
-        &dir,
-    )?)
+    Ok(checkpoint::load_weights(model, &dir)?)
 }
 
 fn bar(total: usize) -> ProgressBar {
