@@ -85,6 +85,21 @@ pub fn run<S: Strategy>(
     );
 }
 
+/// A fresh folder for the files a case writes: in `/dev/shm` where there is one (a file
+/// write there costs microseconds; on a busy disk, milliseconds), else in the temp folder.
+pub fn scratch_dir(name: &str) -> std::path::PathBuf {
+    let shm = std::path::Path::new("/dev/shm");
+    let root = if shm.is_dir() {
+        shm.to_path_buf()
+    } else {
+        std::env::temp_dir()
+    };
+    let dir = root.join(format!("tvve-fuzz-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 thread_local! {
     /// Outcomes seen, for the summary each fuzz test prints.
     static OUTCOMES: RefCell<BTreeMap<String, usize>> = const { RefCell::new(BTreeMap::new()) };
