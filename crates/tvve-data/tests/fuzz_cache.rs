@@ -87,7 +87,9 @@ fn bases() -> Vec<Vec<u8>> {
         .map(|s| {
             let path = scratch(&format!("base-{:?}.tvvecache", std::thread::current().id()));
             write_cache(&path, s).unwrap();
-            std::fs::read(&path).unwrap()
+            let bytes = std::fs::read(&path).unwrap();
+            std::fs::remove_file(&path).unwrap();
+            bytes
         })
         .collect()
 }
@@ -211,6 +213,9 @@ fn fuzz_sample_cache() {
         started.elapsed(),
         summary()
     );
+    // And the folder, if the other test is done with it (it is not removed while not empty).
+    std::fs::remove_file(&path).unwrap();
+    let _ = std::fs::remove_dir(path.parent().unwrap());
 }
 
 #[test]
@@ -220,4 +225,5 @@ fn checksum_repair_matches_the_writer() {
         repair_checksums(&mut copy);
         assert_eq!(copy, b);
     }
+    let _ = std::fs::remove_dir(scratch("x").parent().unwrap());
 }

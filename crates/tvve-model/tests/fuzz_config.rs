@@ -12,8 +12,9 @@
 //! overflow; and no single allocation may exceed [`toml_bound`] of the file's size (a counting
 //! global allocator measures each call).
 //!
-//! Cases: 10,000 by default (`TVVE_FUZZ_CASES` overrides); about 2 s in the dev profile on the
-//! 2-core CI machine. Run: `cargo test -p tvve-model --test fuzz_config`.
+//! Cases: 50,000 by default (`TVVE_FUZZ_CASES` overrides); 2 s in the dev profile on a 2-core
+//! machine (one file write per case, in `/dev/shm` where there is one; 500,000 cases found
+//! nothing more). Run: `cargo test -p tvve-model --test fuzz_config`.
 
 use std::path::{Path, PathBuf};
 

@@ -2,11 +2,12 @@
 //! TVV1 binary frame ([`decode_binary`]) and the JSON body ([`decode_json`]), each followed by
 //! the field checks and back-projection of [`prepare`] when it decodes.
 //!
-//! `FUZZ_CASES` proptest cases per encoding of mutated valid requests (two 8 x 6 cameras over
-//! the table; intrinsics in all three accepted forms): bit flips, byte overwrites, insertions,
-//! deletions, truncation, four bytes of a huge value, a number of the text replaced by an edge
-//! value (`18446744073709551616`, `1e400`, `-1`, ...), a line duplicated, and for the binary
-//! frame in a quarter of the cases the header-length field replaced. Every case must return
+//! `FUZZ_CASES` proptest cases per encoding of mutated valid requests (one or two 8 x 6
+//! cameras over the table, or a 2 x 1 one; intrinsics in all three accepted forms): bit flips,
+//! byte overwrites, insertions, deletions, truncation, four bytes of a huge value, a number of
+//! the text replaced by an edge value (`18446744073709551616`, `1e400`, `-1`, ...), a line
+//! duplicated, and for the binary frame in a quarter of the cases the header-length field
+//! replaced. Every case must return
 //! without a panic; every failure must be an [`ApiError`] of status 400 or 422 that names a
 //! field (a path such as `cameras[0].depth`, or `body`, `header`, `frame`); a prepared request
 //! must hold a non-empty cloud of finite points inside the bounds; and no single allocation may
@@ -14,9 +15,9 @@
 //! call), so an array reference or a header length past the body is refused before anything
 //! is allocated for it.
 //!
-//! Cases: 10,000 per encoding by default (`TVVE_FUZZ_CASES` overrides); about 3 s for both in
-//! the dev profile on the 2-core CI machine. Run: `cargo test -p tvve-serve --test
-//! fuzz_protocol`.
+//! Cases: 50,000 per encoding by default (`TVVE_FUZZ_CASES` overrides); 1.3 s for both (they
+//! run in parallel) in the dev profile on a 2-core machine (1,000,000 each found nothing more).
+//! Run: `cargo test -p tvve-serve --test fuzz_protocol`.
 
 use axum::http::StatusCode;
 use proptest::prelude::*;

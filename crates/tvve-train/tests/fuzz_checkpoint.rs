@@ -18,9 +18,9 @@
 //! is an error before it is allocated.
 //!
 //! Cases: [`WEIGHT_CASES`] = 10,000 weights (2 ms each: a 750 KB checkpoint) and
-//! [`FILE_CASES`] = 50,000 small files by default (`TVVE_FUZZ_CASES` overrides both); 31 s for
-//! both (they run in parallel) in the dev profile on a 2-core machine. Run: `cargo test -p
-//! tvve-train --test fuzz_checkpoint`.
+//! [`FILE_CASES`] = 50,000 small files by default (`TVVE_FUZZ_CASES` overrides both); 27 s for
+//! both (they run in parallel) in the dev profile on a 2-core machine (40,000 and 300,000 found
+//! nothing more). Run: `cargo test -p tvve-train --test fuzz_checkpoint`.
 
 use std::path::{Path, PathBuf};
 
