@@ -63,21 +63,21 @@ fn sample(i: usize, points: usize) -> TrainingSample {
     }
 }
 
-/// `name` in this process's scratch folder: in `/dev/shm` where there is one (a file write
+/// A scratch folder of this process and `test`: in `/dev/shm` where there is one (a file write
 /// there costs microseconds; on a busy disk, milliseconds), else in the temp folder.
-fn scratch(name: &str) -> PathBuf {
+fn scratch(test: &str) -> PathBuf {
     let shm = Path::new("/dev/shm");
     let root = if shm.is_dir() {
         shm.to_path_buf()
     } else {
         std::env::temp_dir()
     };
-    let dir = root.join(format!("tvve-fuzz-cache-{}", std::process::id()));
+    let dir = root.join(format!("tvve-fuzz-cache-{}-{test}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    dir
 }
 
-fn bases() -> Vec<Vec<u8>> {
+fn bases(dir: &Path) -> Vec<Vec<u8>> {
     let sets = [
         vec![sample(0, 12)],
         vec![sample(0, 40), sample(1, 0), sample(2, 5)],
@@ -85,7 +85,7 @@ fn bases() -> Vec<Vec<u8>> {
     ];
     sets.iter()
         .map(|s| {
-            let path = scratch(&format!("base-{:?}.tvvecache", std::thread::current().id()));
+            let path = dir.join("base.tvvecache");
             write_cache(&path, s).unwrap();
             let bytes = std::fs::read(&path).unwrap();
             std::fs::remove_file(&path).unwrap();
@@ -178,8 +178,9 @@ fn check(path: &Path, bytes: &[u8]) -> Result<(), TestCaseError> {
 
 #[test]
 fn fuzz_sample_cache() {
-    let bases = bases();
-    let path = scratch("fuzz.tvvecache");
+    let dir = scratch("fuzz");
+    let bases = bases(&dir);
+    let path = dir.join("fuzz.tvvecache");
     let strategy = (
         0..bases.len(),
         prop::collection::vec(mutation(), 1..6),
@@ -213,17 +214,16 @@ fn fuzz_sample_cache() {
         started.elapsed(),
         summary()
     );
-    // And the folder, if the other test is done with it (it is not removed while not empty).
-    std::fs::remove_file(&path).unwrap();
-    let _ = std::fs::remove_dir(path.parent().unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn checksum_repair_matches_the_writer() {
-    for b in bases() {
+    let dir = scratch("repair");
+    for b in bases(&dir) {
         let mut copy = b.clone();
         repair_checksums(&mut copy);
         assert_eq!(copy, b);
     }
-    let _ = std::fs::remove_dir(scratch("x").parent().unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
