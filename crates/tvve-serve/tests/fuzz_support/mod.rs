@@ -1,8 +1,9 @@
 //! Shared pieces of this crate's fuzz tests: the counting global allocator (the largest single
-//! allocation of a thread around one parse), outcome counts, the number of cases, and the
-//! mutations. A copy of `tvve-data/tests/fuzz_support` (without its PNG helpers) plus
-//! [`Mutation::Number`] for text formats; each crate keeps its own copy so that no test-only
-//! crate is needed.
+//! allocation of a thread around one parse), the number of cases and a runner printing outcome
+//! counts, a scratch folder, and the mutations. `tvve-data/tests/fuzz_support` without its PNG
+//! helpers, plus the text mutations [`Mutation::Number`] and [`Mutation::DuplicateLine`]; the
+//! same file in tvve-geom, tvve-serve, tvve-model and tvve-train (a copy each, so that no
+//! test-only crate is needed).
 
 #![allow(dead_code)]
 
@@ -83,6 +84,21 @@ pub fn run<S: Strategy>(
         started.elapsed(),
         summary()
     );
+}
+
+/// A fresh folder for the files a case writes: in `/dev/shm` where there is one (a file
+/// write there costs microseconds; on a busy disk, milliseconds), else in the temp folder.
+pub fn scratch_dir(name: &str) -> std::path::PathBuf {
+    let shm = std::path::Path::new("/dev/shm");
+    let root = if shm.is_dir() {
+        shm.to_path_buf()
+    } else {
+        std::env::temp_dir()
+    };
+    let dir = root.join(format!("tvve-fuzz-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
 }
 
 thread_local! {
