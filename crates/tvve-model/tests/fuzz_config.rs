@@ -22,6 +22,8 @@ use proptest::prelude::*;
 use tvve_model::cost::step_macs;
 use tvve_model::{ModelConfig, ModelError};
 
+// One copy of the fuzz support serves tvve-geom, tvve-serve, tvve-model and tvve-train.
+#[path = "../../tvve-geom/tests/fuzz_support/mod.rs"]
 mod fuzz_support;
 
 use fuzz_support::{Mutation, apply_all, count, largest_allocation, mutations};

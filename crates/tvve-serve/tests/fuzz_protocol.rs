@@ -27,6 +27,8 @@ use tvve_serve::ApiError;
 use tvve_serve::protocol::{decode_binary, decode_json, encode_frame};
 use tvve_serve::validate::{RequestRules, prepare};
 
+// One copy of the fuzz support serves tvve-geom, tvve-serve, tvve-model and tvve-train.
+#[path = "../../tvve-geom/tests/fuzz_support/mod.rs"]
 mod fuzz_support;
 
 use fuzz_support::{Mutation, apply_all, count, largest_allocation, mutations};

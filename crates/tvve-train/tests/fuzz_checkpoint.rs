@@ -36,6 +36,8 @@ use tvve_train::checkpoint::{
 };
 use tvve_train::run::{read_run_files, write_run_files};
 
+// One copy of the fuzz support serves tvve-geom, tvve-serve, tvve-model and tvve-train.
+#[path = "../../tvve-geom/tests/fuzz_support/mod.rs"]
 mod fuzz_support;
 
 use fuzz_support::{Mutation, apply_within, count, largest_allocation, mutations};

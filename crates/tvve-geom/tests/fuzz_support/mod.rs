@@ -1,9 +1,9 @@
 //! Shared pieces of this crate's fuzz tests: the counting global allocator (the largest single
 //! allocation of a thread around one parse), the number of cases and a runner printing outcome
 //! counts, a scratch folder, and the mutations. `tvve-data/tests/fuzz_support` without its PNG
-//! helpers, plus the text mutations [`Mutation::Number`] and [`Mutation::DuplicateLine`]; the
-//! same file in tvve-geom, tvve-serve, tvve-model and tvve-train (a copy each, so that no
-//! test-only crate is needed).
+//! helpers, plus the text mutations [`Mutation::Number`] and [`Mutation::DuplicateLine`]. The
+//! fuzz tests of tvve-serve, tvve-model and tvve-train include this one file by `#[path]`, so
+//! that no test-only crate is needed.
 
 #![allow(dead_code)]
 
