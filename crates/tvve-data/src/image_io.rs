@@ -91,6 +91,16 @@ pub fn decode_rgb_png(bytes: &[u8], path: &Path) -> Result<RgbImage, DataError> 
         png::ColorType::Rgba => 4,
         other => return Err(png_err(format!("expected an RGB image, got {other:?}"))),
     };
+    // The png crate (0.18) slices the palette in whole RGB entries and panics on a PLTE chunk
+    // whose length is not a multiple of 3 (found by the fuzz test): refuse it here.
+    if let Some(palette) = &reader.info().palette
+        && (palette.is_empty() || !palette.len().is_multiple_of(3))
+    {
+        return Err(png_err(format!(
+            "palette of {} bytes is not whole RGB entries",
+            palette.len()
+        )));
+    }
     let mut buf = vec![0; size];
     let info = reader
         .next_frame(&mut buf)
