@@ -70,15 +70,15 @@ pub fn arm_parts(world: &World, q: &JointVector, finger: f64) -> Vec<ArmPart> {
             translation: Vector3::new(x, y, z),
         })
     };
-    // Hand: a box across the finger axis (tool x) behind the fingers.
+    // Hand: a box along the finger axis (tool y, as on the Franka hand) behind the fingers.
     parts.push(ArmPart::Cuboid {
         pose: at(0.0, 0.0, -0.065),
-        half: [0.1, 0.025, 0.02],
+        half: [0.025, 0.1, 0.02],
     });
     for side in [-1.0, 1.0] {
         parts.push(ArmPart::Cuboid {
-            pose: at(side * (finger + 0.006), 0.0, -0.02),
-            half: [0.006, 0.01, 0.025],
+            pose: at(0.0, side * (finger + 0.006), -0.02),
+            half: [0.01, 0.006, 0.025],
         });
     }
     parts

@@ -14,7 +14,8 @@ pub const SIM_CAMERAS: [&str; 5] = [
 ];
 
 /// The wrist camera sits this far behind the tool centre point, along the approach axis, and
-/// this far to the side of the hand (tool y), so that the hand does not fill its view.
+/// this far to the side of the hand across the finger axis (tool x; the hand is long along
+/// tool y), so that the hand does not fill its view.
 const WRIST_BACK: f64 = 0.08;
 const WRIST_SIDE: f64 = 0.05;
 
@@ -35,11 +36,11 @@ pub fn camera_calibrations(
     Ok(cams)
 }
 
-/// The wrist camera: the tool's frame (z = approach, x = finger opening) moved back along z;
+/// The wrist camera: the tool's frame (z = approach, y = finger opening) moved back along z;
 /// OpenCV axes are exactly the tool axes, converted to PyRep's convention.
 fn wrist_calibration(tcp: &Pose, size: usize) -> CameraCalibration {
     let r = tcp.rotation.to_matrix();
-    let eye = tcp.translation - r.column(2) * WRIST_BACK + r.column(1) * WRIST_SIDE;
+    let eye = tcp.translation - r.column(2) * WRIST_BACK + r.column(0) * WRIST_SIDE;
     let mut cv = Matrix4::identity();
     cv.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
     cv.fixed_view_mut::<3, 1>(0, 3).copy_from(&eye);
@@ -66,7 +67,7 @@ mod tests {
         assert_eq!(names, SIM_CAMERAS);
         let wrist = cams[4].1.camera(64, 64).unwrap();
         // A point ahead of the camera along the tool axis is at the image centre.
-        let ahead = tcp.translation + tcp.rotation.to_matrix() * Vector3::new(0.0, 0.05, 0.3);
+        let ahead = tcp.translation + tcp.rotation.to_matrix() * Vector3::new(0.05, 0.0, 0.3);
         assert_eq!(wrist.pixel_of(ahead), Some((32, 32)));
     }
 }

@@ -43,7 +43,9 @@ pub struct EnvOptions {
     pub lighting: Lighting,
     /// Colosseum-style perturbation factors, drawn from the episode seed.
     pub perturbations: Vec<Perturbation>,
-    /// Let the arm push objects (see [`World::enable_arm_contacts`]); off by default.
+    /// Let the arm push objects (see [`World::enable_arm_contacts`]); on by default, as
+    /// RLBench's arm is a physical body. Off leaves the arm a ghost that only the planner's
+    /// collision checks keep out of things.
     pub arm_contacts: bool,
 }
 
@@ -55,7 +57,7 @@ impl Default for EnvOptions {
             bounds: SceneBounds::RLBENCH,
             lighting: Lighting::default(),
             perturbations: Vec::new(),
-            arm_contacts: false,
+            arm_contacts: true,
         }
     }
 }
@@ -266,6 +268,11 @@ impl Env {
 
     fn actuate_gripper(&mut self, open: bool) -> Result<(), SimError> {
         if open {
+            // A gripped drawer or hinge comes to rest with the stopped hand before the fingers
+            // let go (released at once, it would carry on at the hand's last speed).
+            if self.world.grip.is_some() {
+                self.advance()?;
+            }
             self.world.release();
         }
         let (from, to) = (self.world.arm.finger, if open { FINGER_OPEN } else { 0.0 });
@@ -287,9 +294,13 @@ impl Env {
         }
         if open {
             for _ in 0..SETTLE_STEPS {
+                // Loose objects falling or rolling; a drawer or hinge (its joint friction stops
+                // it) and the parts welded to it do not hold the arm up.
                 let moving = self.world.objects.iter().any(|o| {
                     let b = &self.world.physics.bodies[o.body];
-                    b.is_dynamic() && b.linvel().length() > 1e-3
+                    o.spec.role == ObjectRole::Graspable
+                        && b.is_dynamic()
+                        && b.linvel().length() > 1e-3
                 });
                 if !moving {
                     break;
@@ -301,9 +312,12 @@ impl Env {
     }
 
     /// A graspable object whose centre lies between the fingers (RLBench's proximity-sensor
-    /// grasp), with the finger opening that touches it.
+    /// grasp) and which fits between them, with the finger opening that touches it: a box's
+    /// half extent along the finger axis (tool y) in its current orientation, so that a long
+    /// object is grasped across, not along.
     fn graspable_between_fingers(&self) -> Option<(usize, f64)> {
-        let tcp_inv = self.world.tcp().inverse();
+        let tcp = self.world.tcp();
+        let tcp_inv = tcp.inverse();
         self.world.objects.iter().enumerate().find_map(|(i, o)| {
             let pose = self.world.object_pose(i);
             let (point, half) = match (o.spec.role, o.spec.shape) {
@@ -314,7 +328,9 @@ impl Env {
                     (pose.transform_point(grip.into()), HANDLE_HALF)
                 }
                 (ObjectRole::Graspable, ObjectShape::Cuboid { half }) => {
-                    (pose.translation, half[0].min(half[1]))
+                    let r = (tcp.rotation.inverse() * pose.rotation).to_matrix();
+                    let across: f64 = (0..3).map(|j| r[(1, j)].abs() * half[j]).sum();
+                    (pose.translation, across)
                 }
                 (ObjectRole::Graspable, ObjectShape::Sphere { radius }) => {
                     (pose.translation, radius)
@@ -322,7 +338,9 @@ impl Env {
                 _ => return None,
             };
             let c = tcp_inv.transform_point(point);
-            let inside = c.x.abs() < FINGER_OPEN && c.y.abs() < 0.02 && c.z.abs() < 0.03;
+            // Between the jaws: across them along tool y (the finger axis), within their width
+            // along x and their length along z.
+            let inside = c.y.abs() < FINGER_OPEN && c.x.abs() < 0.02 && c.z.abs() < 0.03;
             (inside && half < FINGER_OPEN).then_some((i, half))
         })
     }

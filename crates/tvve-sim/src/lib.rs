@@ -2,7 +2,9 @@
 //! without CoppeliaSim.
 //!
 //! - [`World`]: rapier3d physics (fixed step, enhanced determinism) with RLBench's table, the
-//!   task objects, and a kinematic 7-DoF Panda ([`robot`]) with a parallel gripper.
+//!   task objects (drawers and hinges on real joints), and a position-controlled 7-DoF Panda
+//!   ([`robot`]) whose links and fingers push what they touch, with a parallel gripper opening
+//!   along the tool frame's y axis (as the Franka hand and RLBench's `Panda_tip`).
 //! - [`Env`]: RLBench's action semantics (`[x y z qx qy qz qw gripper_open ignore_collisions]`,
 //!   planned motion with collision checks, attach-on-close grasp), observations with RLBench's
 //!   fields, five cameras rendered by a CPU rasteriser ([`raster`]).
@@ -16,6 +18,7 @@
 
 mod action;
 mod arm_shape;
+mod articulation;
 mod cameras;
 mod compound;
 mod convert;
@@ -34,6 +37,7 @@ pub mod task;
 mod world;
 
 pub use action::Action;
+pub use arm_shape::{ArmPart, LINK_RADIUS, arm_parts};
 pub use cameras::{SIM_CAMERAS, camera_calibrations};
 pub use demo::{ExpertRun, record_expert};
 pub use env::{Env, EnvOptions, MAX_POLICY_STEPS, SimFrame};

@@ -50,9 +50,10 @@ pub enum ObjectRole {
     /// A push button: rendered, not collidable; pressed when the tool centre comes within
     /// 1 cm of its top face, inside its footprint (the world logs the order of presses).
     Button,
-    /// A part on a revolute joint (a tap handle): grasped at `grip` (object frame), it turns about
-    /// the world `axis` through the world point `pivot`, between 0 and `travel` radians
-    /// (counter-clockwise about the axis) from where it was created.
+    /// A part on a revolute joint (a tap handle, a seat): it turns about the world `axis` through
+    /// the world point `pivot`, between 0 and `travel` radians (counter-clockwise about the axis)
+    /// from where it was created, when pushed or pulled by its grasp point `grip` (object frame).
+    /// A real rapier joint with limits and friction ([`crate::World::add`]).
     Revolute {
         /// Rotation axis, world frame, unit length.
         axis: [f64; 3],
@@ -63,8 +64,9 @@ pub enum ObjectRole {
         /// The grasp point in the object's frame.
         grip: [f64; 3],
     },
-    /// A part on a prismatic joint (a drawer): grasped at its handle, it slides along `axis`
-    /// (world, unit) between 0 and `travel` metres from where it was created.
+    /// A part on a prismatic joint (a drawer, a plug): it slides along `axis` (world, unit)
+    /// between 0 and `travel` metres from where it was created, when pushed, or pulled by its
+    /// handle. A real rapier joint with limits and friction ([`crate::World::add`]).
     Sliding {
         /// Direction of opening, world frame, unit length.
         axis: [f64; 3],

@@ -26,6 +26,16 @@ const DETOUR_LIFTS: [f64; 3] = [0.15, 0.3, 0.45];
 /// No detour goes above this height (the top of RLBench's workspace).
 const MAX_DETOUR_Z: f64 = 1.55;
 
+/// The inverse kinematics settings of a motion's goal. Restarts cost time only when a solve
+/// fails; near the edge of the workspace they matter.
+pub(crate) fn goal_ik() -> IkOptions {
+    IkOptions {
+        restarts: 48,
+        max_iterations: 400,
+        ..IkOptions::default()
+    }
+}
+
 /// Plans the motion to `target`; `finger` is the opening during the motion.
 pub fn plan_motion(
     world: &World,
@@ -33,13 +43,7 @@ pub fn plan_motion(
     ignore_collisions: bool,
 ) -> Result<Vec<JointVector>, InvalidAction> {
     let start = world.arm.q;
-    // Restarts cost time only when a solve fails; near the edge of the workspace they matter.
-    let ik = IkOptions {
-        restarts: 48,
-        max_iterations: 400,
-        ..IkOptions::default()
-    };
-    let goal = solve_ik(&world.kinematics, target, &start, &ik)
+    let goal = solve_ik(&world.kinematics, target, &start, &goal_ik())
         .map_err(|e| InvalidAction::Unreachable(e.to_string()))?;
     let free =
         |path: &[JointVector]| ignore_collisions || path.iter().all(|q| !in_collision(world, q));
@@ -64,7 +68,7 @@ pub fn plan_motion(
             rotation: target.rotation,
             translation: Vector3::new(target.translation.x, target.translation.y, z),
         };
-        if let Some(path) = segments(world, &start, &[up, over, *target], &ik)
+        if let Some(path) = segments(world, &start, &[up, over, *target], &goal_ik())
             && free(&path)
         {
             return Ok(path);

@@ -1,7 +1,9 @@
 //! The physical world: RLBench's table, floor and walls, the task objects as rapier bodies, and
 //! the arm's state. The arm itself is kinematic (its joints follow planned paths exactly, as a
-//! position-controlled Panda does) and is not a rapier body; a grasped object is switched to a
-//! kinematic body carried by the tool, like RLBench's attach-on-close grasp.
+//! position-controlled Panda does); with arm contacts on, kinematic bodies follow its links and
+//! fingers. A grasped object is switched to a kinematic body carried by the tool, like RLBench's
+//! attach-on-close grasp; a grasped drawer or hinge is held by a joint and moves on its own rail
+//! or hinge ([`crate::articulation`]).
 
 use rapier3d::prelude::{
     ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
@@ -11,6 +13,7 @@ use tvve_geom::Pose;
 
 use crate::SimError;
 use crate::arm_shape::{ArmPart, arm_parts};
+use crate::articulation::{self, Grip};
 use crate::convert::{from_rapier, to_rapier};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::robot::{HOME, JointVector, PandaKinematics};
@@ -21,6 +24,8 @@ pub const TABLE_TOP_Z: f64 = 0.752;
 pub const PHYSICS_DT: f32 = 0.01;
 /// Physics steps per control step (RLBench records at 20 Hz: 0.05 s).
 pub const SUBSTEPS: usize = 5;
+/// How far rapier's predictive contacts reach (metres; rapier's default is 2 cm).
+const CONTACT_PREDICTION: f32 = 0.005;
 /// Fingers are 0 (closed) to 0.04 m (open) each.
 pub const FINGER_OPEN: f64 = 0.04;
 
@@ -82,9 +87,13 @@ pub struct World {
     /// ([`World::enable_arm_contacts`]); empty otherwise.
     pub arm_bodies: Vec<(RigidBodyHandle, ColliderHandle)>,
     /// Move the kinematic bodies (held object, arm parts) evenly across a control step's
-    /// substeps rather than all in the first, so that they push at the tool's speed; off by
-    /// default (the experts are tuned without it), a task that pushes objects turns it on.
+    /// substeps rather than all in the first, so that they push at the tool's speed (a held
+    /// stick pushes a cube instead of kicking it); on by default.
     pub smooth_kinematics: bool,
+    /// The fixed body at the world origin that rails and hinges are mounted on.
+    pub anchor: RigidBodyHandle,
+    /// The grip on a grasped drawer or hinge handle, while one is held.
+    pub grip: Option<Grip>,
 }
 
 /// Where RLBench's Panda stands: on the table, behind the workspace, facing +x.
@@ -98,6 +107,16 @@ impl World {
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vector::new(0.0, 0.0, -9.81);
         physics.integration_parameters.dt = PHYSICS_DT;
+        // Contact settings for an arm that touches what it handles (each fixed a failure of the
+        // experts with arm contacts on): predictive contacts reach only CONTACT_PREDICTION (with
+        // rapier's default 2 cm, open fingers coming down 1.5 cm beside a mug shove it before
+        // they touch), and contact pairs are recomputed every step (rapier reuses a pair's
+        // contacts until the two bodies are 5 cm apart, so fingers that opened 1.5 cm still
+        // "touch" the mug they let go of and drag it up with them).
+        physics
+            .integration_parameters
+            .normalized_prediction_distance = CONTACT_PREDICTION;
+        physics.integration_parameters.contact_recycling = false;
         let table = physics.colliders.insert(
             ColliderBuilder::cuboid(
                 TABLE_HALF[0] as f32,
@@ -109,11 +128,15 @@ impl World {
                 TABLE_CENTRE[1] as f32,
                 (TABLE_TOP_Z - TABLE_HALF[2]) as f32,
             ))
-            .friction(0.8),
+            .friction(0.8)
+            .collision_groups(articulation::furniture_groups()),
         );
         physics.colliders.insert(
-            ColliderBuilder::cuboid(5.0, 5.0, 0.05).translation(Vector::new(0.0, 0.0, -0.05)),
+            ColliderBuilder::cuboid(5.0, 5.0, 0.05)
+                .translation(Vector::new(0.0, 0.0, -0.05))
+                .collision_groups(articulation::furniture_groups()),
         );
+        let anchor = physics.bodies.insert(RigidBodyBuilder::fixed());
         World {
             physics,
             objects: Vec::new(),
@@ -129,7 +152,9 @@ impl World {
             pressed: Vec::new(),
             variation: 0,
             arm_bodies: Vec::new(),
-            smooth_kinematics: false,
+            smooth_kinematics: true,
+            anchor,
+            grip: None,
         }
     }
 
@@ -145,7 +170,7 @@ impl World {
                 RigidBodyBuilder::fixed().pose(pose)
             }
             ObjectRole::Sliding { .. } | ObjectRole::Revolute { .. } => {
-                RigidBodyBuilder::kinematic_position_based().pose(pose)
+                articulation::part_body(&spec.pose)
             }
         };
         let body = self.physics.bodies.insert(builder);
@@ -157,6 +182,13 @@ impl World {
                 }
                 ObjectShape::Sphere { radius } => ColliderBuilder::ball(radius as f32),
             };
+            let c = match spec.role {
+                ObjectRole::Fixed => c.collision_groups(articulation::furniture_groups()),
+                ObjectRole::Sliding { .. } | ObjectRole::Revolute { .. } => {
+                    c.collision_groups(articulation::part_groups())
+                }
+                _ => c,
+            };
             self.physics.colliders.insert_with_parent(
                 c.density(500.0).friction(0.9),
                 body,
@@ -164,6 +196,10 @@ impl World {
             )
         });
         let mask_id = 10 + self.objects.len() as u32;
+        let jointed = matches!(
+            spec.role,
+            ObjectRole::Sliding { .. } | ObjectRole::Revolute { .. }
+        );
         self.objects.push(WorldObject {
             origin: spec.pose,
             spec,
@@ -172,7 +208,11 @@ impl World {
             mask_id,
             part_of: None,
         });
-        self.objects.len() - 1
+        let index = self.objects.len() - 1;
+        if jointed {
+            articulation::mount(self, index);
+        }
+        index
     }
 
     /// The index of the object called `name`.
@@ -204,36 +244,26 @@ impl World {
                 targets.push((*body, part.pose()));
             }
         }
-        if let Some((i, rel)) = self.arm.held {
-            let carried = self.tcp().compose(&rel);
-            let pose = match self.objects[i].spec.role {
-                // A drawer only follows the tool's motion along its rail.
-                ObjectRole::Sliding { axis, travel, .. } => {
-                    self.slide_to(i, axis, travel, &carried)
-                }
-                // A tap handle only follows it around its axis.
-                ObjectRole::Revolute {
-                    axis,
-                    pivot,
-                    travel,
-                    ..
-                } => self.turn_to(i, axis, pivot, travel, &carried),
-                _ => carried,
-            };
-            targets.push((self.objects[i].body, pose));
+        if let Some(grip) = self.grip {
+            // A held drawer or hinge: the grip follows the tool, the joints do the rest.
+            targets.push((grip.body, self.tcp()));
+        } else if let Some((i, rel)) = self.arm.held {
+            targets.push((self.objects[i].body, self.tcp().compose(&rel)));
         }
         crate::kinematic::step_to(self, &targets);
         self.log_presses();
         self.check_sane()
     }
 
-    /// Steps until dynamic objects rest (or `max_steps` control steps pass).
+    /// Steps until loose (graspable) objects rest (or `max_steps` control steps pass).
     pub fn settle(&mut self, max_steps: usize) -> Result<(), SimError> {
         for _ in 0..max_steps {
             self.control_step()?;
             let moving = self.objects.iter().any(|o| {
                 let b = &self.physics.bodies[o.body];
-                b.is_dynamic() && (b.linvel().length() > 1e-3 || b.angvel().length() > 1e-2)
+                o.spec.role == ObjectRole::Graspable
+                    && b.is_dynamic()
+                    && (b.linvel().length() > 1e-3 || b.angvel().length() > 1e-2)
             });
             if !moving {
                 break;
@@ -244,7 +274,7 @@ impl World {
 
     /// Gives the arm physical presence: each of its parts becomes a kinematic rapier body that
     /// follows the joints, so the arm pushes the objects it moves through (RLBench's arm is a
-    /// dynamic body). Off by default: the scripted experts are tuned without it.
+    /// dynamic body). [`crate::EnvOptions`] turns it on by default.
     pub fn enable_arm_contacts(&mut self) {
         if !self.arm_bodies.is_empty() {
             return;
@@ -316,20 +346,6 @@ impl World {
         }
     }
 
-    /// The pose of a sliding object whose carried pose is `carried`: its origin moved along the
-    /// rail by the projection of the displacement, clamped to `[0, travel]`.
-    fn slide_to(&self, i: usize, axis: [f64; 3], travel: f64, carried: &Pose) -> Pose {
-        let origin = self.objects[i].origin;
-        let axis = nalgebra::Vector3::from(axis);
-        let d = (carried.translation - origin.translation)
-            .dot(&axis)
-            .clamp(0.0, travel);
-        Pose {
-            rotation: origin.rotation,
-            translation: origin.translation + axis * d,
-        }
-    }
-
     /// How far revolute object `i` has turned, radians about its axis (0 for other objects).
     pub fn angle(&self, i: usize) -> f64 {
         match self.objects[i].spec.role {
@@ -343,44 +359,37 @@ impl World {
         }
     }
 
-    /// The pose of a revolute object whose carried pose is `carried`: its origin turned about the
-    /// axis by the angle the carried grasp point swept, clamped to `[0, travel]`.
-    fn turn_to(
-        &self,
-        i: usize,
-        axis: [f64; 3],
-        pivot: [f64; 3],
-        travel: f64,
-        carried: &Pose,
-    ) -> Pose {
-        let ObjectRole::Revolute { grip, .. } = self.objects[i].spec.role else {
-            return *carried;
-        };
-        let origin = self.objects[i].origin;
-        let grip_origin = origin.transform_point(grip.into());
-        let grip_now = carried.transform_point(grip.into());
-        let a = signed_angle(axis, pivot, &grip_origin, &grip_now).clamp(0.0, travel);
-        let turn = tvve_geom::Quaternion::from_axis_angle(axis.into(), a);
-        let p = nalgebra::Vector3::from(pivot);
-        Pose {
-            rotation: turn * origin.rotation,
-            translation: p + turn.rotate(origin.translation - p),
-        }
-    }
-
-    /// Attaches object `i` (the owner, for a part) to the tool at its current relative pose.
+    /// Attaches object `i` (the owner, for a part) to the tool at its current relative pose; a
+    /// drawer or hinge is gripped at its handle instead ([`articulation::grip`]).
     pub fn attach(&mut self, i: usize) {
         let i = self.objects[i].part_of.map_or(i, |(owner, _)| owner);
-        let rel = self.tcp().inverse().compose(&self.object_pose(i));
-        let body = &mut self.physics.bodies[self.objects[i].body];
-        if body.is_dynamic() {
-            body.set_body_type(RigidBodyType::KinematicPositionBased, true);
+        let pose = self.object_pose(i);
+        let rel = self.tcp().inverse().compose(&pose);
+        let handle = match self.objects[i].spec.role {
+            ObjectRole::Sliding { handle, .. } => Some(handle),
+            ObjectRole::Revolute { grip, .. } => Some(grip),
+            _ => None,
+        };
+        if let Some(handle) = handle {
+            self.grip = Some(articulation::grip(
+                self,
+                i,
+                pose.transform_point(handle.into()),
+            ));
+        } else {
+            let body = &mut self.physics.bodies[self.objects[i].body];
+            if body.is_dynamic() {
+                body.set_body_type(RigidBodyType::KinematicPositionBased, true);
+            }
         }
         self.arm.held = Some((i, rel));
     }
 
     /// Releases the held object (it falls and settles under physics).
     pub fn release(&mut self) {
+        if let (Some(grip), Some((part, _))) = (self.grip.take(), self.arm.held) {
+            articulation::let_go(self, grip, part);
+        }
         if let Some((i, _)) = self.arm.held.take() {
             if !matches!(self.objects[i].spec.role, ObjectRole::Graspable) {
                 return;

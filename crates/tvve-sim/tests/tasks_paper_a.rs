@@ -1,6 +1,6 @@
 //! Five of the paper's RLBench tasks (issue 16): close_jar, reach_and_drag,
 //! insert_onto_square_peg, place_cups and put_item_in_drawer. Per task: the scripted expert over
-//! 50 seeds with the arm's contacts off (the default) and on, doing nothing, the variations and
+//! 50 seeds with the arm's contacts off and on (the default), doing nothing, the variations and
 //! phrasings (each naming the variation's choice), and the number of keyframes PerAct's discovery
 //! finds in a recorded demo. Blind options throughout: nothing here needs images.
 
@@ -66,13 +66,13 @@ const PLACE_CUPS: Expected = Expected {
     },
 };
 
-/// put_item_in_drawer: 14 keyframes. In front of the named drawer's handle; on it, closing, and
-/// the stop; pulled out, opening, and the stop; up and turned to point down; above the block; on
-/// it, closing, and the stop; (lifted: not found); over the open drawer; down, opening, and the
-/// stop; up (the last frame).
+/// put_item_in_drawer: 17 keyframes. In front of the named drawer's handle; on it, closing, and
+/// the stop; pulled out, opening, and the stop; backed off the panel; up and turned to point
+/// down; above the block; on it, closing, and the stop; lifted; over the open drawer; down (two
+/// slow stops on the way in), opening, and the stop; up (the last frame).
 const PUT_ITEM_IN_DRAWER: Expected = Expected {
     name: "put_item_in_drawer",
-    keyframes: |_| 14..=14,
+    keyframes: |_| 17..=17,
     choice: |v| vec![["bottom", "middle", "top"][v].to_string()],
 };
 

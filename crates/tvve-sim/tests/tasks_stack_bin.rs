@@ -52,8 +52,11 @@ fn demos_have_a_plausible_number_of_keyframes() {
     ] {
         let keyframes = demo_keyframes(make, 3);
         eprintln!("{name}: {} keyframes {keyframes:?}", keyframes.len());
+        // stack_blocks has 16: per block above it, on it closing and the stop, lifted, over the
+        // target, down opening and the stop, up again (a sideways move from the released block
+        // would drag it with the open fingers), with the last frame.
         assert!(
-            (2..=15).contains(&keyframes.len()),
+            (2..=16).contains(&keyframes.len()),
             "{name}: {} keyframes",
             keyframes.len()
         );

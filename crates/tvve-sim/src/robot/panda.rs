@@ -97,11 +97,11 @@ impl PandaKinematics {
         std::array::from_fn(|i| Pose::from_rotation_matrix(&chain.rotations[i], chain.origins[i]))
     }
 
-    /// World pose of the TCP (z axis = approach direction, pointing out of the hand; x axis along
-    /// the finger opening direction of the simulator's gripper).
+    /// World pose of the TCP (z axis = approach direction, pointing out of the hand; y axis along
+    /// the finger opening direction, as on the Franka hand and RLBench's `Panda_tip`).
     ///
     /// Its orientation is franka_description's `panda_hand_tcp` (hand turned by -pi/4 on the
-    /// flange). Note that on the real Franka hand the fingers slide along this frame's y axis.
+    /// flange).
     pub fn tcp(&self, q: &JointVector) -> Pose {
         let chain = self.chain(q);
         Pose::from_rotation_matrix(&chain.rotations[8], chain.origins[8])

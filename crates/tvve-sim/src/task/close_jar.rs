@@ -8,7 +8,6 @@
 
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::contact_physics;
 use super::put_block_in_bin::face_yaw;
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, pose, spawn_positions,
@@ -69,7 +68,6 @@ impl Task for CloseJar {
         variation: usize,
     ) -> Result<(), SimError> {
         check_variation(self, variation)?;
-        contact_physics(world);
         // The named jar, the other jar, then the lid.
         let spots = spawn_positions(rng, 3, (0.0, 0.4), (-0.3, 0.3), MIN_GAP);
         if spots.len() < 3 {

@@ -7,13 +7,14 @@
 //!   attach-on-close grasp makes the held part kinematic and the joints carry the rest. The
 //!   planner knows only the held part: it takes the others for obstacles where they were, so the
 //!   experts carry a welded object with collision checks off.
-//! - [`contact_physics`]: the world settings for an arm that touches what it handles.
 
 use rapier3d::prelude::{FixedJointBuilder, RigidBodyActivation, RigidBodyType};
 use tvve_geom::{Pose, Quaternion};
 
 use crate::World;
+use crate::articulation::part_groups;
 use crate::convert::to_rapier;
+use crate::object::ObjectRole;
 
 /// Joins object `child` rigidly to object `root` at their current relative pose, with contacts
 /// between the two off (they may touch). A fixed child becomes dynamic; the child never sleeps,
@@ -29,6 +30,14 @@ pub(super) fn weld(world: &mut World, root: usize, child: usize) {
         body.set_body_type(RigidBodyType::Dynamic, true);
     }
     *body.activation_mut() = RigidBodyActivation::cannot_sleep();
+    // A part of a drawer or hinge moves with it, through the furniture it is mounted in.
+    let jointed = matches!(
+        world.objects[root].spec.role,
+        ObjectRole::Sliding { .. } | ObjectRole::Revolute { .. }
+    );
+    if let (true, Some(c)) = (jointed, world.objects[child].collider) {
+        world.physics.colliders[c].set_collision_groups(part_groups());
+    }
     let identity = Pose {
         rotation: Quaternion::IDENTITY,
         translation: nalgebra::Vector3::zeros(),
@@ -38,25 +47,6 @@ pub(super) fn weld(world: &mut World, root: usize, child: usize) {
         .local_frame2(to_rapier(&identity))
         .contacts_enabled(false);
     world.physics.impulse_joints.insert(a, b, joint, true);
-}
-
-/// Rapier's predictive contacts reach this far (its default is 2 cm).
-const PREDICTION: f32 = 0.005;
-
-/// Settings for tasks whose arm and held objects touch other objects (each fixes a failure of
-/// the experts seen with arm contacts on):
-/// - kinematic bodies move evenly over a control step ([`World::smooth_kinematics`]), so a held
-///   stick pushes a cube instead of kicking it;
-/// - predictive contacts reach only 5 mm: with rapier's default 2 cm, open fingers coming down
-///   1.5 cm beside a mug shove it before they touch;
-/// - contact pairs are recomputed every step: rapier reuses a pair's contacts until the two
-///   bodies have moved 5 cm apart, so fingers that opened 1.5 cm still "touch" the mug they let
-///   go of and drag it up with them.
-pub(super) fn contact_physics(world: &mut World) {
-    world.smooth_kinematics = true;
-    let p = &mut world.physics.integration_parameters;
-    p.normalized_prediction_distance = PREDICTION;
-    p.contact_recycling = false;
 }
 
 /// The yaw of a rotation about world z.

@@ -10,7 +10,7 @@
 use nalgebra::Vector3;
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::{contact_physics, weld, wrap, yaw_of};
+use super::compose::{weld, wrap, yaw_of};
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, pose, top_down,
 };
@@ -80,7 +80,6 @@ impl Task for InsertOntoSquarePeg {
         variation: usize,
     ) -> Result<(), SimError> {
         check_variation(self, variation)?;
-        contact_physics(world);
         let (bx, by) = (rng.uniform(0.22, 0.32), rng.uniform(-0.15, 0.15));
         let base_rot = Quaternion::from_axis_angle(Vector3::z(), rng.uniform(-0.4, 0.4));
         world.add(ObjectSpec {

@@ -31,6 +31,7 @@ mod place_shape_in_shape_sorter;
 mod put_money_in_safe;
 mod stack_cups;
 mod sweep_to_dustpan_of_size;
+mod wrist;
 
 pub use close_drawer::CloseDrawer;
 pub use meat_off_grill::MeatOffGrill;
@@ -182,11 +183,21 @@ pub fn task_by_name(name: &str) -> Option<Box<dyn Task>> {
     all_tasks().into_iter().find(|t| t.name() == name)
 }
 
-/// The gripper pointing straight down with the fingers opening along world y (rotated by `yaw`
-/// about world z): the grasp orientation of the experts.
+/// The tool rotation of the gripper pointing straight down with the fingers opening along the
+/// world direction at angle `yaw` about world z, `(cos yaw, sin yaw, 0)`: the experts' grasp
+/// orientation. `top_down(FRAC_PI_2)` is RLBench's start orientation (fingers along world y).
 pub fn top_down(yaw: f64) -> Quaternion {
     let down = Quaternion::from_xyzw([1.0, 0.0, 0.0, 0.0]).expect("constant");
-    Quaternion::from_axis_angle(nalgebra::Vector3::z(), yaw) * down
+    tool_from_grasp(Quaternion::from_axis_angle(nalgebra::Vector3::z(), yaw) * down)
+}
+
+/// The tool (`Panda_tip`) rotation of a grasp frame whose x axis is the direction the fingers
+/// open along and whose z axis is the approach direction. The experts describe their grasps by
+/// such frames; the Franka hand's fingers slide along the tool frame's y axis (as RLBench's
+/// `Panda_tip` and franka_description's `panda_hand_tcp`), so the tool frame is the grasp frame
+/// turned by -90 degrees about its z axis (tool y = grasp x, tool z = grasp z).
+pub fn tool_from_grasp(grasp: Quaternion) -> Quaternion {
+    grasp * Quaternion::from_axis_angle(nalgebra::Vector3::z(), -std::f64::consts::FRAC_PI_2)
 }
 
 /// An action vector for a tool pose.

@@ -26,15 +26,16 @@ pub const OPEN_ENOUGH: f64 = 0.15;
 pub struct OpenDrawer;
 
 /// The gripper pointing along +x (towards the cabinet) with the fingers opening vertically, in
-/// its two rolls (fingers' x axis up or down).
+/// its two rolls (the finger axis up or down).
 fn facing_cabinet(up: bool) -> Quaternion {
     use nalgebra::{Matrix3, Vector3};
+    // Grasp-frame columns: the finger axis, its cross, the approach ([`super::tool_from_grasp`]).
     let r = if up {
         Matrix3::from_columns(&[Vector3::z(), -Vector3::y(), Vector3::x()])
     } else {
         Matrix3::from_columns(&[-Vector3::z(), Vector3::y(), Vector3::x()])
     };
-    Quaternion::from_matrix(&r)
+    super::tool_from_grasp(Quaternion::from_matrix(&r))
 }
 
 impl Task for OpenDrawer {

@@ -10,7 +10,7 @@
 use nalgebra::Vector3;
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::{contact_physics, weld, yaw_of};
+use super::compose::{weld, yaw_of};
 use super::{ExpertAction, Task, action, check_variation, pose, spawn_positions, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
@@ -106,7 +106,6 @@ impl Task for PlaceCups {
         variation: usize,
     ) -> Result<(), SimError> {
         check_variation(self, variation)?;
-        contact_physics(world);
         let (hx, hy) = (rng.uniform(0.33, 0.38), rng.uniform(-0.06, 0.06));
         let holder_rot = Quaternion::from_axis_angle(Vector3::z(), rng.uniform(-0.2, 0.2));
         let wood = Material::solid([0.5, 0.36, 0.24]);

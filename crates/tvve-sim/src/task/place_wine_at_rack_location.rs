@@ -18,6 +18,9 @@ const BOTTLE: [f64; 3] = [0.02, 0.02, 0.06];
 const PITCH: f64 = 0.1;
 /// Height of the dividers.
 const DIVIDER_H: f64 = 0.09;
+/// The expert grasps the bottle this far above its centre: the hand's body (4.5 cm behind the
+/// tool centre) then stays above the bottle's top, which it would otherwise push once released.
+const GRASP_ABOVE: f64 = 0.02;
 
 /// The task.
 pub struct PlaceWineAtRackLocation;
@@ -117,15 +120,16 @@ impl Task for PlaceWineAtRackLocation {
         );
         let s = slot_centre(c.x, c.y, world.variation % SLOTS.len());
         // Fingers along x (yaw 0) close across the bottle; the slot's dividers run along x too.
+        // The grasp is above the bottle's middle, so that the hand's body clears its top.
         let grip = top_down(0.0);
-        let over = TABLE_TOP_Z + 2.0 * BOTTLE[2] + DIVIDER_H + 0.03;
+        let over = TABLE_TOP_Z + 2.0 * BOTTLE[2] + DIVIDER_H + 0.03 + GRASP_ABOVE;
         vec![
-            action([p.x, p.y, p.z + 0.1], grip, true, false),
-            action([p.x, p.y, p.z], grip, false, true),
+            action([p.x, p.y, p.z + GRASP_ABOVE + 0.1], grip, true, false),
+            action([p.x, p.y, p.z + GRASP_ABOVE], grip, false, true),
             action([p.x, p.y, over], grip, false, false),
             action([s[0], s[1], over], grip, false, false),
             action(
-                [s[0], s[1], TABLE_TOP_Z + BOTTLE[2] + 0.006],
+                [s[0], s[1], TABLE_TOP_Z + BOTTLE[2] + 0.006 + GRASP_ABOVE],
                 grip,
                 true,
                 true,

@@ -15,7 +15,7 @@ use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
 use crate::robot::{HOME, IkOptions, solve_ik};
 use crate::world::TABLE_TOP_Z;
-use crate::{SimError, World, in_collision};
+use crate::{SimError, World, in_collision, plan_motion};
 
 /// The grocery items by variation: name (colour first) and half sides (standing, height on z).
 pub const ITEMS: [(&str, [f64; 3]); 3] = [
@@ -45,12 +45,13 @@ pub struct PutGroceriesInCupboard;
 /// The gripper pointing along +x (into the cupboard) with the fingers opening along world y, in
 /// its two rolls.
 fn facing_cupboard(up: bool) -> Quaternion {
+    // Grasp-frame columns: the finger axis, its cross, the approach ([`super::tool_from_grasp`]).
     let r = if up {
         Matrix3::from_columns(&[Vector3::y(), Vector3::z(), Vector3::x()])
     } else {
         Matrix3::from_columns(&[-Vector3::y(), -Vector3::z(), Vector3::x()])
     };
-    Quaternion::from_matrix(&r)
+    super::tool_from_grasp(Quaternion::from_matrix(&r))
 }
 
 /// The cupboard's interior as (min, max) corners, from the floor board's pose.
@@ -129,7 +130,7 @@ impl Task for PutGroceriesInCupboard {
                 shape: ObjectShape::Cuboid { half: *half },
                 material: Material::solid(COLOURS[ITEM_COLOURS[k]].1),
                 pose: pose(
-                    [rng.uniform(0.08, 0.12), y, TABLE_TOP_Z + half[2] + 1e-4],
+                    [rng.uniform(0.11, 0.15), y, TABLE_TOP_Z + half[2] + 1e-4],
                     Quaternion::from_axis_angle(Vector3::z(), rng.uniform(-0.15, 0.15)),
                 ),
                 role: ObjectRole::Graspable,
@@ -185,11 +186,13 @@ impl Task for PutGroceriesInCupboard {
                 ..IkOptions::default()
             };
             let mut q = HOME;
-            points.iter().enumerate().all(|(k, t)| {
-                solve_ik(&world.kinematics, &pose(*t, rotation), &q, &ik)
-                    .inspect(|next| q = *next)
-                    .is_ok_and(|next| k != 0 || !in_collision(world, &next))
-            })
+            // The planner finds a collision-free way from the arm's start to the pre-grasp.
+            plan_motion(world, &pose(points[0], rotation), false).is_ok()
+                && points.iter().enumerate().all(|(k, t)| {
+                    solve_ik(&world.kinematics, &pose(*t, rotation), &q, &ik)
+                        .inspect(|next| q = *next)
+                        .is_ok_and(|next| k != 0 || !in_collision(world, &next))
+                })
         };
         let rotation = facing_cupboard([true, false].into_iter().find(usable).unwrap_or(true));
         points

@@ -10,7 +10,8 @@
 use nalgebra::{Matrix3, Vector3};
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::{contact_physics, weld, wrap};
+use super::compose::{weld, wrap};
+use super::wrist::wrist_friendly;
 use super::{ExpertAction, Task, action, check_variation, pose, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
@@ -44,12 +45,13 @@ pub struct PutItemInDrawer;
 /// The gripper pointing along +x (at the chest) with the fingers opening vertically, in its two
 /// rolls.
 fn facing_chest(up: bool) -> Quaternion {
+    // Grasp-frame columns: the finger axis, its cross, the approach ([`super::tool_from_grasp`]).
     let r = if up {
         Matrix3::from_columns(&[Vector3::z(), -Vector3::y(), Vector3::x()])
     } else {
         Matrix3::from_columns(&[-Vector3::z(), Vector3::y(), Vector3::x()])
     };
-    Quaternion::from_matrix(&r)
+    super::tool_from_grasp(Quaternion::from_matrix(&r))
 }
 
 /// The hand pitched down from the roll `up` of [`facing_chest`]: its long side stays along x
@@ -133,7 +135,6 @@ impl Task for PutItemInDrawer {
         variation: usize,
     ) -> Result<(), SimError> {
         check_variation(self, variation)?;
-        contact_physics(world);
         // The drawers' fronts stick out of the chest's front at `front` by their panel.
         let (front, y) = (rng.uniform(0.33, 0.37), rng.uniform(-0.1, 0.1));
         let wood = [0.55, 0.4, 0.3];
@@ -265,21 +266,38 @@ impl Task for PutItemInDrawer {
         let (dx, dy) = (panel.x + (PANEL - PULL) / 2.0, panel.y);
         let floor = h.z - HALF_H + BOARD;
         let over = TABLE_TOP_Z + CHEST_H + 0.07;
-        vec![
-            action(handle_points[0], pull, true, false),
-            action(handle_points[1], pull, false, true),
+        // Back off the let-go panel before turning the hand down, so that no path of the
+        // turn sweeps the hand through it.
+        let clear = [handle_points[2][0] - 0.06, h.y, h.z];
+        // (position, rotation, open at the end); the hand may take its other half turn on the
+        // way to the block (above the chest, empty).
+        let keyframes = [
+            (handle_points[0], pull, true),
+            (handle_points[1], pull, false),
             // Pull, then let go (one action: RLBench moves the arm, then the gripper).
-            action(handle_points[2], pull, true, true),
-            // Up from the handle, turning the hand to point down. Without collision checks: when
-            // the straight path is out of the wrist's reach, the planner's path in joint space
-            // sweeps the hand through the panel (nothing to push: the panel is kinematic).
-            action(lifted(&handle_points[2]), pitched, true, true),
-            action([b.x, b.y, b.z + 0.08], grip, true, false),
-            action([b.x, b.y, b.z], grip, false, true),
-            action([b.x, b.y, over], grip, false, false),
-            action([dx, dy, over], grip, false, false),
-            action([dx, dy, floor + ITEM_HALF + 0.005], grip, true, true),
-            action([dx, dy, floor + ITEM_HALF + 0.12], grip, true, true),
-        ]
+            (handle_points[2], pull, true),
+            (clear, pull, true),
+            // Up, turning the hand to point down.
+            (lifted(&clear), pitched, true),
+            ([b.x, b.y, b.z + 0.08], grip, true),
+            ([b.x, b.y, b.z], grip, false),
+            ([b.x, b.y, over], grip, false),
+            ([dx, dy, over], grip, false),
+            ([dx, dy, floor + ITEM_HALF + 0.005], grip, true),
+            ([dx, dy, floor + ITEM_HALF + 0.12], grip, true),
+        ];
+        let turns: Vec<_> = keyframes
+            .iter()
+            .enumerate()
+            .map(|(k, (p, r, _))| (*p, *r, k == 5))
+            .collect();
+        // Collision checks on the way to the handle and to the block, and carrying it over.
+        let checked = [0, 5, 7, 8];
+        keyframes
+            .iter()
+            .zip(wrist_friendly(world, &turns))
+            .enumerate()
+            .map(|(k, ((p, _, open), r))| action(*p, r, *open, !checked.contains(&k)))
+            .collect()
     }
 }

@@ -44,12 +44,13 @@ pub struct PutMoneyInSafe;
 /// The gripper pointing along +x (into the safe) with the fingers opening along world y, in its
 /// two rolls.
 fn facing_safe(up: bool) -> Quaternion {
+    // Grasp-frame columns: the finger axis, its cross, the approach ([`super::tool_from_grasp`]).
     let r = if up {
         Matrix3::from_columns(&[Vector3::y(), Vector3::z(), Vector3::x()])
     } else {
         Matrix3::from_columns(&[-Vector3::y(), -Vector3::z(), Vector3::x()])
     };
-    Quaternion::from_matrix(&r)
+    super::tool_from_grasp(Quaternion::from_matrix(&r))
 }
 
 /// The safe's front face x and centre y, from its base block.

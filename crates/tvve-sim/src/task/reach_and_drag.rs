@@ -4,14 +4,14 @@
 //! centre over the target square. Ours: the stick is a dark handle box with a long shaft box welded
 //! to it (the grasp closes on the handle), the cube lies farther from the robot than the target,
 //! and the held shaft pushes the cube through rapier's contacts as the tool moves (with the
-//! world's smooth kinematics, see `compose::contact_physics`). The expert: above the handle, down
+//! world's smooth kinematics, see `World::smooth_kinematics`). The expert: above the handle, down
 //! and grasp, lift, over the far side of the cube with the shaft across the drag direction, down
 //! to just above the table, and drag it in one straight move.
 
 use nalgebra::Vector2;
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::{contact_physics, weld, wrap};
+use super::compose::{weld, wrap};
 use super::{COLOURS, ExpertAction, Task, action, check_variation, pose, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
@@ -68,7 +68,6 @@ impl Task for ReachAndDrag {
         variation: usize,
     ) -> Result<(), SimError> {
         check_variation(self, variation)?;
-        contact_physics(world);
         let cube = [rng.uniform(0.25, 0.38), rng.uniform(-0.2, 0.2)];
         let target = [
             cube[0] - rng.uniform(0.17, 0.25),
@@ -164,7 +163,8 @@ impl Task for ReachAndDrag {
         } else {
             -perp
         };
-        // Tool y is (sin a, -cos a) at yaw a; the shaft lies along +-tool y in the hand. Take the
+        // At yaw a the direction across the fingers, in the jaws' plane, is (sin a, -cos a);
+        // the shaft lies along it in the hand. Take the
         // grasp (one of two yaws across the handle) that keeps both yaws nearest zero.
         let u = stick.rotation.rotate(nalgebra::Vector3::x());
         let phi = u.y.atan2(u.x);

@@ -157,7 +157,6 @@ impl Task for StackBlocks {
         let (tx, ty) = (target.translation.x, target.translation.y);
         let target_yaw = yaw_of(&target.rotation);
         let mut actions = Vec::new();
-        let mut retreat = None;
         for level in 0..STACK {
             let Some(b) = world.find(&format!("block{level}")) else {
                 return Vec::new();
@@ -172,18 +171,17 @@ impl Task for StackBlocks {
             let place_z = stack_z(level) + PLACE_GAP;
             let carry_z = stack_z(STACK - 1) + CLEARANCE;
             // Down to just above the resting height, then open (one action: RLBench moves the
-            // arm, then the gripper). The next block's approach is the retreat from this one.
+            // arm, then the gripper), then straight up: a sideways move from there would drag
+            // the block with the open fingers.
             actions.extend([
                 action([p.x, p.y, p.z + CLEARANCE], grip, true, false),
                 action([p.x, p.y, p.z], grip, false, true),
                 action([p.x, p.y, carry_z], grip, false, false),
                 action([tx, ty, place_z + CLEARANCE], place, false, false),
                 action([tx, ty, place_z], place, true, true),
+                action([tx, ty, place_z + CLEARANCE], place, true, false),
             ]);
-            retreat = Some(action([tx, ty, place_z + CLEARANCE], place, true, false));
         }
-        // Up from the finished stack, giving it time to settle.
-        actions.extend(retreat);
         actions
     }
 }

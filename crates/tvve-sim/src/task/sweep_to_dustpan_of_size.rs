@@ -13,6 +13,7 @@ use nalgebra::Vector3;
 use tvve_geom::{Pose, SeededRng};
 
 use super::assembly::{box_in, compound, yaw, yaw_of};
+use super::wrist::wrist_friendly;
 use super::{ExpertAction, Task, action, check_variation, pose, spawn_positions, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
@@ -270,10 +271,16 @@ impl Task for SweepToDustpanOfSize {
         let end = pan + u * (PAN_INSIDE[0] / 2.0 - 0.015 - 2.0 * GUARD[0] - HEAD[0]) - u * reach;
         // On the handle, the head turned to face the dustpan behind the pile (sliding on the
         // table), then the sweep.
+        let keyframes = [
+            ([g.x, g.y, g.z], top_down(grip), false),
+            ([start.x, start.y, z], top_down(sweep_yaw), false),
+            ([end.x, end.y, z], top_down(sweep_yaw), false),
+        ];
+        let rotations = wrist_friendly(world, &keyframes);
         vec![
-            action([g.x, g.y, g.z], top_down(grip), false, false),
-            action([start.x, start.y, z], top_down(sweep_yaw), false, true),
-            action([end.x, end.y, z], top_down(sweep_yaw), false, true),
+            action(keyframes[0].0, rotations[0], false, false),
+            action(keyframes[1].0, rotations[1], false, true),
+            action(keyframes[2].0, rotations[2], false, true),
         ]
     }
 }

@@ -9,10 +9,10 @@
 use nalgebra::Vector3;
 use tvve_geom::{Quaternion, SeededRng};
 
+use super::wrist::wrist_friendly;
 use super::{ExpertAction, Task, action, check_variation, pose, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
-use crate::robot::{HOME, IkOptions, solve_ik};
 use crate::world::TABLE_TOP_Z;
 use crate::{SimError, World};
 
@@ -129,7 +129,7 @@ impl Task for ToiletSeatDown {
         let g = world.object_pose(i).transform_point(grip.into());
         let p = Vector3::from(pivot);
         // The grasp point at hinge angle `a` (0: as now), with the gripper turned with the seat;
-        // fingers across the seat's thickness (tool x along world x when upright).
+        // fingers across the seat's thickness (the finger axis along world x when upright).
         let at = |a: f64| p + hinge_turn(a).rotate(g - p);
         let grip_at = |yaw: f64, a: f64| hinge_turn(a) * top_down(yaw);
         let keyframes = |yaw: f64| {
@@ -146,34 +146,24 @@ impl Task for ToiletSeatDown {
             }
             // Back out towards the robot (the tool points along +x there), off the seat's edge.
             poses.push((
-                at(TRAVEL) + Vector3::new(-0.12, 0.0, 0.04),
+                at(TRAVEL) + Vector3::new(-0.08, 0.0, 0.06),
                 grip_at(yaw, TRAVEL),
             ));
             poses
         };
-        // Take the roll the arm reaches at every keyframe (the wrist's limits rule one of them
-        // out in parts of the workspace).
-        let reachable = |yaw: &f64| {
-            let ik = IkOptions {
-                restarts: 16,
-                ..IkOptions::default()
-            };
-            keyframes(*yaw).iter().all(|(t, r)| {
-                solve_ik(&world.kinematics, &pose((*t).into(), *r), &HOME, &ik).is_ok()
-            })
-        };
-        let yaw = [0.0, std::f64::consts::PI]
+        // Of the two rolls, the one that keeps the wrist inside its range at every keyframe.
+        // Open before the grasp; close on the seat; open once it lies flat (step 4).
+        let open = |k: usize| k == 0 || k >= 4;
+        let poses: Vec<([f64; 3], Quaternion, bool)> = keyframes(0.0)
             .into_iter()
-            .find(reachable)
-            .unwrap_or(0.0);
-        keyframes(yaw)
+            .map(|(t, r)| (t.into(), r, false))
+            .collect();
+        let rotations = wrist_friendly(world, &poses);
+        poses
             .into_iter()
+            .zip(rotations)
             .enumerate()
-            .map(|(k, (t, r))| {
-                // Open before the grasp; close on the seat; open once it lies flat (step 4).
-                let open = k == 0 || k >= 4;
-                action(t.into(), r, open, k > 0)
-            })
+            .map(|(k, ((t, _, _), r))| action(t, r, open(k), k > 0))
             .collect()
     }
 }

@@ -111,7 +111,7 @@ impl Task for TurnTap {
             (g.y - py).atan2(g.x - px),
         );
         // Fingers across the bar: the bar runs along the arc's radius, so the finger axis is
-        // tangential; tool x = world x at yaw 0, so yaw = a0 + pi/2 puts it tangential.
+        // tangential; [`top_down`]'s yaw is the finger axis's, so yaw = a0 + pi/2 puts it tangential.
         let at = |a: f64, dz: f64| [px + r * a.cos(), py + r * a.sin(), g.z + dz];
         let mut actions = vec![
             action(
