@@ -242,6 +242,11 @@ pub fn bench(args: &BenchSimArgs) -> Result<()> {
     for name in &names {
         task(name)?;
     }
+    // A warm-up run, not timed: the first rendered episode pays for first-touch allocations of
+    // the rasteriser's buffers, which would otherwise be charged to whichever task comes first.
+    if let Some(first) = names.first() {
+        record_expert(task(first)?, 0, 0, EnvOptions::default())?;
+    }
     let mut reports = Vec::with_capacity(names.len());
     for name in &names {
         let report = bench_task(name, args.episodes)?;
