@@ -9,7 +9,8 @@
 //!   it as a failure);
 //! - [`evaluate`]: tasks x episodes x repeats from evaluation seeds no training demo uses;
 //! - [`suite`]: the perturbation suites; [`compare`]: average rank over runs;
-//! - [`report`]: Markdown + PNG (tables, bars, the learned views, the latency breakdown).
+//! - [`report`]: Markdown with SVG bar charts (success, perturbation, latency breakdown) and a
+//!   PNG of the learned views.
 #![warn(missing_docs)]
 
 pub mod compare;

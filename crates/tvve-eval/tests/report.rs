@@ -1,5 +1,5 @@
 //! A trained (tiny) run evaluated in closed loop with learned and fixed views: determinism,
-//! latency bookkeeping, traces, and the Markdown + PNG report built from it.
+//! latency bookkeeping, traces, and the Markdown report (SVG charts, PNG views) built from it.
 
 mod common;
 
@@ -74,10 +74,29 @@ fn tiny_run_evaluates_deterministically_and_builds_a_report() {
             && text.contains("First action against the expert's"),
         "{text}"
     );
-    for png in ["success.png", "latency.png", "views.png"] {
-        let bytes = std::fs::read(dir.join("report").join(png)).unwrap();
-        assert_eq!(&bytes[1..4], b"PNG", "{png}");
-        assert!(text.contains(png));
+    for svg in ["success.svg", "latency.svg"] {
+        let chart = std::fs::read_to_string(dir.join("report").join(svg)).unwrap();
+        assert!(
+            chart.starts_with("<svg") && chart.trim_end().ends_with("</svg>"),
+            "{svg}"
+        );
+        let labels: Vec<&str> = chart
+            .split("</text>")
+            .filter_map(|part| part.rsplit_once('>').map(|(_, t)| t.trim()))
+            .collect();
+        // The legend names both compared policies, the success chart each task.
+        assert!(
+            labels.contains(&"learned") && labels.contains(&"fixed"),
+            "{svg}: {labels:?}"
+        );
+        assert!(svg != "success.svg" || labels.contains(&"reach_target"));
+        assert!(text.contains(&format!("]({svg})")), "{svg} embedded");
     }
+    let bytes = std::fs::read(dir.join("report").join("views.png")).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    assert!(
+        text.contains("](views.png)") && text.contains("1. reach_target episode 0 step 0"),
+        "{text}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

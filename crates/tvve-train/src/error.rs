@@ -50,6 +50,9 @@ pub enum TrainError {
     /// The data layer rejected a file.
     #[error(transparent)]
     DataLayer(#[from] tvve_data::DataError),
+    /// A plot could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] crate::plots::PlotError),
 }
 
 impl TrainError {

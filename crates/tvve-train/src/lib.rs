@@ -8,7 +8,8 @@
 //! - [`normaliser`]: the online reward normaliser stage 2 uses;
 //! - [`checkpoint`]: atomic checkpoints (safetensors weights, optimizer state, step) and resume;
 //! - [`validation`]: held-out errors (mm, degrees, accuracies) of the greedy policy;
-//! - [`metrics`]: the per-step JSONL log; [`plots`]: its PNG plots;
+//! - [`metrics`]: the per-step JSONL log; [`plots`]: its SVG plots (and the
+//!   report charts' drawing helpers);
 //! - [`run`]: a trained run folder loaded as a policy (eval, serve, viz).
 
 pub mod checkpoint;

@@ -80,7 +80,7 @@ fn tiny_overfit_run_brings_the_validation_error_below_the_bound() {
         steps / every
     );
     let plots = tvve_train::plots::plot_run(&run).unwrap();
-    assert!(plots.contains(&run.join("validation.png")), "{plots:?}");
+    assert!(plots.contains(&run.join("validation.svg")), "{plots:?}");
     std::fs::remove_dir_all(run).unwrap();
 }
 

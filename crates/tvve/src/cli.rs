@@ -32,12 +32,14 @@ pub enum Command {
     /// pseudo-environment) or stage 3 (fine-tune with MVEP's views, MVEP frozen). RUN receives config.toml, vocabulary.json, checkpoints and
     /// metrics.jsonl; `--resume` continues from RUN's latest checkpoint exactly.
     Train(TrainArgs),
-    /// Draw a run's PNG plots from its metrics.jsonl: losses.png, rewards.png (stage 2) and
-    /// routing.png (task x expert usage). `tvve train` draws them at the end too.
+    /// Draw a run's SVG plots from its metrics.jsonl: losses.svg, rewards.svg (stage 2),
+    /// validation.svg and routing.svg (task x expert usage). `tvve train` draws them at the end
+    /// too.
     Plot(PlotArgs),
     /// Closed-loop evaluation in the built-in simulator: success per task over repeated runs
     /// (mean ± std), the view ablation (--views learned,fixed,random), robustness suites
-    /// (--suite og), several runs ranked (--compare), --json and a Markdown + PNG --report.
+    /// (--suite og), several runs ranked (--compare), --json and a Markdown --report (SVG
+    /// charts, PNG views).
     Eval(crate::commands::eval::EvalArgs),
     /// End to end on the built-in simulator, CPU only: demos for three tasks, training stages
     /// 1 -> 2 -> 3 of the `quick` config with held-out validation, evaluation of learned vs

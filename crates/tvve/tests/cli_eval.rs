@@ -69,7 +69,7 @@ fn expert_json_has_the_documented_keys_and_compares() {
     let expert_rank = compare[0]["average_rank"].as_f64().unwrap();
     let random_rank = compare[1]["average_rank"].as_f64().unwrap();
     assert!(expert_rank <= random_rank, "{out}");
-    assert!(report.join("report.md").is_file() && report.join("success.png").is_file());
+    assert!(report.join("report.md").is_file() && report.join("success.svg").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

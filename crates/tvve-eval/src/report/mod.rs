@@ -1,9 +1,11 @@
-//! The evaluation report: `report.md` with the tables of [`tables`], and the PNGs it shows:
-//! `success.png` (per task, per compared policy), `perturbation.png` (per suite condition),
-//! `latency.png` (per-stage breakdown) and `views.png` (the learned virtual views of a few
-//! steps, [`views`]). Everything is derived from the [`crate::EvalReport`]s and traces passed in.
+//! The evaluation report: `report.md` with the tables of [`tables`], and the figures it shows:
+//! the SVG charts of [`charts`], `success.svg` (per task, per compared policy),
+//! `perturbation.svg` (per suite condition) and `latency.svg` (per-stage breakdown), and the
+//! raster `views.png` (the learned virtual views of a few steps, [`views`]). Everything is
+//! derived from the [`crate::EvalReport`]s and traces passed in.
 
 pub mod charts;
+pub mod raster;
 pub mod tables;
 pub mod views;
 
@@ -30,10 +32,7 @@ pub struct ReportInput {
 /// Writes `report.md` and its PNGs into `dir`; returns the Markdown path.
 pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, EvalError> {
     std::fs::create_dir_all(dir).map_err(|e| EvalError::io(dir, e))?;
-    let save = |canvas: tvve_train::plots::Canvas, name: &str| -> Result<(), EvalError> {
-        let path = dir.join(name);
-        canvas.save(&path).map_err(|e| EvalError::io(&path, e))
-    };
+    let chart_error = |e: tvve_train::plots::PlotError| EvalError::Run(e.into());
     let labels: Vec<String> = input.entries.iter().map(|(l, _)| l.clone()).collect();
     let mut md = format!("# {}\n\n", input.title);
     for n in &input.notes {
@@ -49,11 +48,16 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, EvalErro
     md.push_str("## Success per task\n\n");
     md.push_str(&tables::success_table(&input.entries));
     let rows: Vec<(String, Vec<f64>)> = task_rows(&input.entries);
-    save(
-        charts::grouped_bars("SUCCESS PER TASK (%)", &rows, &labels, 100.0),
-        "success.png",
-    )?;
-    md.push_str("\n![success per task](success.png)\n\n");
+    charts::grouped_bars(
+        &dir.join("success.svg"),
+        "Success per task",
+        "success (%)",
+        &rows,
+        &labels,
+        100.0,
+    )
+    .map_err(chart_error)?;
+    md.push_str("\n![success per task](success.svg)\n\n");
     if let Some(t) = tables::first_action_table(&input.entries) {
         md.push_str(
             "## First action against the expert's\n\nThe policy's first action of each episode \
@@ -66,16 +70,16 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, EvalErro
     if let Some(t) = tables::condition_table(&input.entries) {
         md.push_str("## Success by perturbation (mean over tasks, %)\n\n");
         md.push_str(&t);
-        save(
-            charts::grouped_bars(
-                "SUCCESS BY PERTURBATION (%)",
-                &condition_rows(&input.entries),
-                &labels,
-                100.0,
-            ),
-            "perturbation.png",
-        )?;
-        md.push_str("\n![success by perturbation](perturbation.png)\n\n");
+        charts::grouped_bars(
+            &dir.join("perturbation.svg"),
+            "Success by perturbation (mean over tasks)",
+            "success (%)",
+            &condition_rows(&input.entries),
+            &labels,
+            100.0,
+        )
+        .map_err(chart_error)?;
+        md.push_str("\n![success by perturbation](perturbation.svg)\n\n");
     }
     if let Some(t) = tables::latency_table(&input.entries) {
         md.push_str("## Latency per policy step\n\n");
@@ -96,18 +100,28 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, EvalErro
                 (s.to_string(), v)
             })
             .collect();
-        save(charts::latency_bars(&series, &stages), "latency.png")?;
-        md.push_str("\n![latency](latency.png)\n\n");
+        // All-zero timings (nothing measured) leave the table without a chart.
+        match charts::latency_bars(&dir.join("latency.svg"), &series, &stages) {
+            Ok(()) => md.push_str("\n![latency](latency.svg)\n\n"),
+            Err(tvve_train::plots::PlotError::NoData { .. }) => {}
+            Err(e) => return Err(chart_error(e)),
+        }
     }
     if !input.traces.is_empty() {
         md.push_str("## What the policy looked at\n\n");
         md.push_str(
             "Left: the scene cloud, the stage-2 cameras (coloured squares, lines of sight to the \
              stage-1 point) and the predicted gripper position (red cross). Right: each stage-2 \
-             view with its heatmap (red to yellow = more likely).\n\n",
+             view with its heatmap (red to yellow = more likely). Rows, top to bottom:\n\n",
         );
-        save(views::views_figure(&input.traces), "views.png")?;
-        md.push_str("![views](views.png)\n\n");
+        for (i, t) in input.traces.iter().enumerate() {
+            let _ = writeln!(md, "{}. {}", i + 1, views::row_caption(t));
+        }
+        let path = dir.join("views.png");
+        views::views_figure(&input.traces)
+            .save(&path)
+            .map_err(|e| EvalError::io(&path, e))?;
+        md.push_str("\n![views](views.png)\n\n");
     }
     md.push_str("## Outcomes\n\n| Policy | Outcomes |\n|---|---|\n");
     for (label, r) in &input.entries {

@@ -1,21 +1,28 @@
 //! The figure of what the policy looked at (paper Appendix E): per traced step, a 3D sketch of
 //! the scene cloud with the stage-2 camera positions and their lines of sight to the stage-1
 //! point, then each stage-2 view with its heatmap laid over it. `tvve viz` draws the same rows.
+//! The figure is a raster (PNG) because it is made of rendered pixels; it holds no text: each
+//! row's caption comes from [`row_caption`] and is written beside the figure.
 
-use nalgebra::Vector3;
-use tvve_train::plots::Canvas;
-use tvve_train::plots::canvas::{INK, Rgb};
-
-use super::charts::series_colour;
+use super::raster::{Canvas, Rgb, series_rgb as series_colour};
 use crate::policy::ViewTrace;
+use nalgebra::Vector3;
 
 const SKETCH: i64 = 300;
 const GAP: i64 = 10;
-const LABEL_H: i64 = 22;
+const LABEL_H: i64 = 4;
 /// Half the side of the sketched region around the stage-1 point, metres.
 const SKETCH_HALF_M: f64 = 0.45;
 
-/// One row per trace.
+/// The caption of a trace's row: task, episode, step and the views' source.
+pub fn row_caption(t: &ViewTrace) -> String {
+    format!(
+        "{} episode {} step {} - {} views",
+        t.task, t.episode, t.step, t.views
+    )
+}
+
+/// One row per trace, in order (captions: [`row_caption`]).
 pub fn views_figure(traces: &[ViewTrace]) -> Canvas {
     let scale = |t: &ViewTrace| if t.size <= 128 { 2 } else { 1 };
     let row_w =
@@ -26,11 +33,6 @@ pub fn views_figure(traces: &[ViewTrace]) -> Canvas {
     let mut c = Canvas::new(width as usize, height as usize);
     let mut y = GAP;
     for t in traces {
-        let label = format!(
-            "{} EPISODE {} STEP {} - {} VIEWS",
-            t.task, t.episode, t.step, t.views
-        );
-        c.text(GAP, y, &label, 2, INK);
         let top = y + LABEL_H;
         sketch(&mut c, GAP, top, t);
         let s = scale(t);
@@ -119,5 +121,4 @@ pub fn sketch(c: &mut Canvas, x: i64, y: i64, t: &ViewTrace) {
     let (au, av, _) = project(Vector3::from(t.action_position));
     c.line((au - 6, av - 6), (au + 6, av + 6), [220, 0, 0], 2);
     c.line((au - 6, av + 6), (au + 6, av - 6), [220, 0, 0], 2);
-    c.text(x + 4, y + SKETCH - 10, "X = ACTION", 1, [220, 0, 0]);
 }

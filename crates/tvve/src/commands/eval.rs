@@ -1,6 +1,6 @@
 //! `tvve eval`: closed-loop evaluation of trained runs (or of the expert / random baselines) in
 //! the built-in simulator, with the view ablations, robustness suites, several runs compared
-//! by average rank, a JSON document and a Markdown + PNG report.
+//! by average rank, a JSON document and a Markdown report (SVG charts, PNG views).
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -71,7 +71,7 @@ pub struct EvalArgs {
     /// Print one JSON document on stdout, or write it to FILE.
     #[arg(long, num_args = 0..=1, default_missing_value = "-")]
     pub json: Option<PathBuf>,
-    /// Write report.md and its PNGs into DIR.
+    /// Write report.md, its SVG charts and views.png into DIR.
     #[arg(long)]
     pub report: Option<PathBuf>,
     /// With `--policy expert`: Gaussian noise on every keyframe position, std MM millimetres

@@ -10,7 +10,7 @@ use serde_json::json;
 use tvve_data::Episode;
 use tvve_eval::ViewTrace;
 use tvve_eval::policy::model::{parse_views, views_name};
-use tvve_eval::report::views::views_figure;
+use tvve_eval::report::views::{row_caption, views_figure};
 use tvve_geom::SceneBounds;
 use tvve_model::pipeline::StepOptions;
 use tvve_train::run::{GripperState, TrainedRun};
@@ -106,7 +106,7 @@ pub fn run(args: &VizArgs) -> Result<()> {
         let t = ViewTrace::new(&task, 0, args.frame, label, &observation, &action, trace);
         let path = args.out.join(format!("{label}_views.png"));
         views_figure(std::slice::from_ref(&t)).save(&path)?;
-        eprintln!("{label}: {}", path.display());
+        eprintln!("{label}: {} ({})", path.display(), row_caption(&t));
         actions.push(json!({
             "views": label,
             "action": action.to_vector(),
