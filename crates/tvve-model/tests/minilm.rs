@@ -69,7 +69,11 @@ fn matches_the_numpy_reference() {
         ),
     ];
     for (sentence, ids, raw_norm, reference) in cases {
-        assert_eq!(model.tokenize(sentence), ids, "ids of {sentence:?}");
+        assert_eq!(
+            model.tokenize(sentence).expect("tokenizes"),
+            ids,
+            "ids of {sentence:?}"
+        );
         let start = Instant::now();
         let (token_ids, features) = model.token_features(sentence).expect("forward pass");
         println!(
@@ -293,8 +297,12 @@ impl TinyModel {
             .map(|(i, t)| ((*t).to_owned(), i.into()))
             .collect();
         let tokenizer = serde_json::json!({
-            "normalizer": {"type": "BertNormalizer", "lowercase": true, "strip_accents": null},
-            "model": {"type": "WordPiece", "vocab": vocab}
+            "normalizer": {"type": "BertNormalizer", "clean_text": true,
+                "handle_chinese_chars": true, "lowercase": true, "strip_accents": null},
+            "pre_tokenizer": {"type": "BertPreTokenizer"},
+            "post_processor": {"type": "BertProcessing", "sep": ["[SEP]", 3], "cls": ["[CLS]", 2]},
+            "model": {"type": "WordPiece", "unk_token": "[UNK]", "continuing_subword_prefix": "##",
+                "max_input_chars_per_word": 100, "vocab": vocab}
         });
         std::fs::write(dir.join(TOKENIZER_FILE), tokenizer.to_string()).expect("write tokenizer");
         let config = r#"{"num_attention_heads": 2, "layer_norm_eps": 1e-12, "hidden_act": "gelu"}"#;

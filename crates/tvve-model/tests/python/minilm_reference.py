@@ -8,15 +8,13 @@ code, so that the Rust test compares two implementations rather than one.
 
 Usage:
     python3 minilm_reference.py MODEL_DIR ["sentence" ...]
-    python3 minilm_reference.py --rust-tables crates/tvve-model/src/text/minilm
 
 MODEL_DIR holds `model.safetensors` and `tokenizer.json`. For each sentence it
 prints the token ids, the L2 norm of the raw mean-pooled vector and the
 normalised 384-d embedding, formatted as Rust constants.
 
-`--rust-tables DIR` instead writes the character tables of the Rust
-tokenizer (`unicode_tables.rs`, `decompositions.rs` in DIR), measured on the
-HuggingFace `tokenizers` package, which that mode alone needs.
+The Rust side tokenizes with HuggingFace's `tokenizers` crate; the WordPiece
+tokenizer here stays as the independent check of its ids.
 """
 
 import json
@@ -176,112 +174,7 @@ def bert(ids, w, heads=12):
     return x
 
 
-def _ranges(codepoints):
-    """Sorted code points -> inclusive (first, last) runs."""
-    out = []
-    for cp in sorted(codepoints):
-        if out and out[-1][1] == cp - 1:
-            out[-1][1] = cp
-        else:
-            out.append([cp, cp])
-    return out
-
-
-def _rust_ranges(name, doc, codepoints):
-    lines = [f"/// {doc}", "#[rustfmt::skip]", f"pub(super) const {name}: &[(u32, u32)] = &["]
-    ranges = _ranges(codepoints)
-    for i in range(0, len(ranges), 5):
-        lines.append("    " + " ".join(f"(0x{a:X}, 0x{b:X})," for a, b in ranges[i : i + 5]))
-    return lines + ["];"]
-
-
-def _hangul(cp):
-    s = cp - 0xAC00
-    jamo = [0x1100 + s // 588, 0x1161 + (s % 588) // 28]
-    if s % 28:
-        jamo.append(0x11A7 + s % 28)
-    return "".join(map(chr, jamo))
-
-
-def write_rust_tables(out_dir):
-    """Writes the tokenizer's character tables as measured on HuggingFace
-    `tokenizers` (`pip install tokenizers`), whose Unicode data is older than
-    Python's or Rust's: matching it, not the current standard, is the point."""
-    from tokenizers import normalizers, pre_tokenizers
-
-    def bert_normalizer(**step):
-        opts = dict(clean_text=False, handle_chinese_chars=False, strip_accents=False, lowercase=False)
-        opts.update(step)
-        return normalizers.BertNormalizer(**opts)
-
-    pre = pre_tokenizers.BertPreTokenizer()
-    clean = bert_normalizer(clean_text=True)
-    strip = bert_normalizer(strip_accents=True)
-    lower = bert_normalizer(lowercase=True)
-    cjk = bert_normalizer(handle_chinese_chars=True)
-    punct, removed, marks, decomposed = [], [], [], []
-    for cp in range(0x110000):
-        if 0xD800 <= cp <= 0xDFFF:
-            continue
-        ch = chr(cp)
-        words = len(pre.pre_tokenize_str("a" + ch + "a"))
-        if words == 3 and cp > 0x7F:
-            punct.append(cp)
-        # The Rust side relies on these agreeing with the Rust standard library.
-        assert (words == 3) == is_punct(ch) or cp > 0x7F, hex(cp)
-        assert (words == 2) == (ch.isspace() and cp not in range(0x1C, 0x20)), hex(cp)
-        assert (cjk.normalize_str(ch) != ch) == is_cjk(cp), hex(cp)
-        assert lower.normalize_str(ch) == ch.lower() or cp > 0x1FFFF or unicodedata.category(ch) == "Cn", hex(cp)
-        if clean.normalize_str(ch) == "" and cp > 0x7F:
-            removed.append(cp)
-        stripped = strip.normalize_str(ch)
-        if stripped == "":
-            marks.append(cp)
-        elif 0xAC00 <= cp <= 0xD7A3:
-            assert stripped == _hangul(cp), hex(cp)
-        elif stripped != ch:
-            decomposed.append(f"{cp:x}>" + ".".join(f"{ord(c):x}" for c in stripped))
-    head = [
-        "//! Character tables of the BERT normaliser and pre-tokenizer, measured on",
-        "//! HuggingFace `tokenizers` (whose Unicode data predates the standard",
-        "//! library's) by `tests/python/minilm_reference.py --rust-tables DIR`.",
-        "//! Generated: do not edit by hand.",
-        "",
-    ]
-    tables = head + _rust_ranges(
-        "PUNCTUATION", "Non-ASCII characters split off as words of their own.", punct
-    )
-    tables += [""] + _rust_ranges(
-        "REMOVED", "Non-ASCII characters that text cleaning drops (controls, formats, ...).", removed
-    )
-    tables += [""] + _rust_ranges(
-        "MARKS", "Characters that accent stripping drops: nonspacing marks.", marks
-    )
-    with open(f"{out_dir}/unicode_tables.rs", "w", encoding="utf-8") as f:
-        f.write("\n".join(tables) + "\n")
-    lines = head[:4] + [
-        "",
-        "/// What accent stripping turns each composed character into (its canonical",
-        "/// decomposition without the marks): `composed>part.part` records in hex,",
-        "/// separated by spaces. Hangul syllables are decomposed in code instead.",
-        "#[rustfmt::skip]",
-        'pub(super) const DECOMPOSED: &str = "\\',
-    ]
-    row = ""
-    for rec in decomposed:
-        if len(row) + len(rec) + 1 > 92:
-            lines.append("    " + row + "\\")
-            row = ""
-        row += rec + " "
-    lines.append("    " + row.rstrip() + '";')
-    with open(f"{out_dir}/decompositions.rs", "w", encoding="utf-8") as f:
-        f.write("\n".join(lines) + "\n")
-
-
 def main():
-    if len(sys.argv) == 3 and sys.argv[1] == "--rust-tables":
-        write_rust_tables(sys.argv[2])
-        return
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     model_dir = sys.argv[1]

@@ -3,14 +3,13 @@
 //!
 //! The weights are never downloaded: the user points to a directory holding
 //! `model.safetensors` and `tokenizer.json` (an optional `config.json` beside
-//! them is read for the head count and LayerNorm epsilon). Everything is done
-//! here with burn tensors and a hand-written tokenizer and safetensors reader,
-//! so the crate needs no extra dependency:
+//! them is read for the head count and LayerNorm epsilon). The files are read
+//! by the libraries that define them, the encoder is ours in burn tensors:
 //!
-//! - `tokenizer.rs` + `normalize.rs`: the BERT uncased WordPiece tokenizer,
-//!   with its character data generated into `unicode_tables.rs` and
-//!   `decompositions.rs`;
-//! - `safetensors.rs`: the weight file reader;
+//! - `tokenizer.rs`: HuggingFace's `tokenizers` crate on `tokenizer.json`
+//!   (pure Rust: its C regex and C++ suffix-array features are off), set up
+//!   for one unpadded sentence;
+//! - `safetensors.rs`: the weight file, through the `safetensors` crate;
 //! - `bert.rs`: the encoder itself.
 //!
 //! [`MiniLm::token_features`] gives the last hidden state per token (used
@@ -18,11 +17,8 @@
 //! sentence-transformers returns: the mean over tokens, L2-normalised.
 
 mod bert;
-mod decompositions;
-mod normalize;
 mod safetensors;
 mod tokenizer;
-mod unicode_tables;
 
 use std::path::{Path, PathBuf};
 
@@ -68,6 +64,9 @@ pub enum MiniLmError {
         field: String,
         reason: String,
     },
+    /// The tokenizer refused its settings or an input.
+    #[error("tokenizer {}: {reason}", path.display())]
+    Tokenizer { path: PathBuf, reason: String },
     /// The weight file is truncated or inconsistent.
     #[error("bad safetensors file {}: {reason}", path.display())]
     SafeTensors { path: PathBuf, reason: String },
@@ -138,7 +137,6 @@ fn default_act() -> String {
 pub struct MiniLm {
     tokenizer: WordPieceTokenizer,
     bert: bert::Bert,
-    max_tokens: usize,
 }
 
 impl MiniLm {
@@ -161,7 +159,7 @@ impl MiniLm {
         tokenizer_file: &Path,
         device: &Device,
     ) -> Result<Self, MiniLmError> {
-        let tokenizer = WordPieceTokenizer::from_file(tokenizer_file)?;
+        let mut tokenizer = WordPieceTokenizer::from_file(tokenizer_file, DEFAULT_MAX_TOKENS)?;
         let config_path = model_file.with_file_name(CONFIG_FILE);
         let config: ConfigJson = match std::fs::read_to_string(&config_path) {
             Ok(text) => serde_json::from_str(&text).map_err(|source| MiniLmError::Json {
@@ -202,12 +200,8 @@ impl MiniLm {
             });
         }
         let bert = bert::Bert::load(&st, bert_config, device)?;
-        let max_tokens = DEFAULT_MAX_TOKENS.min(bert_config.max_positions);
-        Ok(Self {
-            tokenizer,
-            bert,
-            max_tokens,
-        })
+        tokenizer.set_max_tokens(DEFAULT_MAX_TOKENS.min(bert_config.max_positions))?;
+        Ok(Self { tokenizer, bert })
     }
 
     /// The folder under `root` that holds both files: `root` itself or one
@@ -229,9 +223,10 @@ impl MiniLm {
 
     /// Sets the longest input in tokens, `[CLS]` and `[SEP]` included
     /// (kept between 2 and the number of position embeddings).
-    pub fn with_max_tokens(mut self, max_tokens: usize) -> Self {
-        self.max_tokens = max_tokens.clamp(2, self.bert.config().max_positions);
-        self
+    pub fn with_max_tokens(mut self, max_tokens: usize) -> Result<Self, MiniLmError> {
+        let max_tokens = max_tokens.clamp(2, self.bert.config().max_positions);
+        self.tokenizer.set_max_tokens(max_tokens)?;
+        Ok(self)
     }
 
     /// The sizes of the loaded encoder.
@@ -250,8 +245,8 @@ impl MiniLm {
     }
 
     /// The token ids of `sentence`: `[CLS]`, pieces, `[SEP]`, no padding.
-    pub fn tokenize(&self, sentence: &str) -> Vec<u32> {
-        self.tokenizer.encode(sentence, self.max_tokens)
+    pub fn tokenize(&self, sentence: &str) -> Result<Vec<u32>, MiniLmError> {
+        self.tokenizer.encode(sentence)
     }
 
     /// The last hidden state of the ids, `[ids.len(), hidden]` on the
@@ -278,7 +273,7 @@ impl MiniLm {
     /// The ids of `sentence` and its per-token features, row-major
     /// `[ids.len() * hidden_size()]`.
     pub fn token_features(&self, sentence: &str) -> Result<(Vec<u32>, Vec<f32>), MiniLmError> {
-        let ids = self.tokenize(sentence);
+        let ids = self.tokenize(sentence)?;
         let features = read_back(self.forward_ids(&ids)?)?;
         Ok((ids, features))
     }
@@ -286,7 +281,7 @@ impl MiniLm {
     /// The mean of the token features over all tokens (`[CLS]` and `[SEP]`
     /// included, as sentence-transformers' mean pooling with a full mask).
     pub fn mean_pooled(&self, sentence: &str) -> Result<Vec<f32>, MiniLmError> {
-        let ids = self.tokenize(sentence);
+        let ids = self.tokenize(sentence)?;
         read_back(self.forward_ids(&ids)?.mean_dim(0))
     }
 

@@ -1,33 +1,15 @@
-//! A minimal reader of the safetensors format, enough for the F32 weights of a
-//! frozen BERT.
-//!
-//! The format is an 8-byte little-endian header length, a JSON header mapping
-//! each tensor name to `{dtype, shape, data_offsets}` (offsets relative to the
-//! end of the header), then the raw little-endian tensor bytes. Writing this
-//! here (about a hundred lines) spares the crate a dependency; every field is
-//! checked, so a truncated or foreign file gives an error naming the file and
-//! the tensor instead of a panic.
+//! The MiniLM weight file, read with the `safetensors` crate (the format's reference
+//! implementation, already built for burn's own safetensors support): it checks the header,
+//! the offsets and the file length once at load; this wrapper decodes F32 tensors on request,
+//! checking dtype and shape, and names the file and tensor in every error.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use safetensors::tensor::{Dtype, Metadata, SafeTensors as Reader};
 
 use super::MiniLmError;
 
-/// Headers larger than this are rejected before allocating: a real header
-/// of a BERT is tens of kilobytes, so a huge length means a foreign file.
-const MAX_HEADER_BYTES: u64 = 100 << 20;
-
-/// One entry of the JSON header.
-#[derive(Debug, Deserialize)]
-struct Entry {
-    dtype: String,
-    shape: Vec<usize>,
-    data_offsets: [usize; 2],
-}
-
-/// A whole safetensors file held in memory, with its header parsed.
+/// A whole safetensors file held in memory, with its header parsed and checked.
 ///
 /// Tensors are decoded on request by [`SafeTensors::f32_tensor`], so names
 /// that the model does not use (e.g. `embeddings.position_ids`, an I64
@@ -35,9 +17,11 @@ struct Entry {
 #[derive(Debug)]
 pub struct SafeTensors {
     path: PathBuf,
-    entries: HashMap<String, Entry>,
-    /// The bytes after the header: what `data_offsets` index into.
-    data: Vec<u8>,
+    metadata: Metadata,
+    /// The whole file.
+    bytes: Vec<u8>,
+    /// Where the tensor data starts in `bytes` (after the length and the JSON header).
+    data_start: usize,
 }
 
 impl SafeTensors {
@@ -51,50 +35,17 @@ impl SafeTensors {
     }
 
     /// Parses the bytes of a safetensors file; `path` only names it in errors.
-    pub fn parse(path: &Path, mut bytes: Vec<u8>) -> Result<Self, MiniLmError> {
-        let bad = |reason: String| MiniLmError::SafeTensors {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let len_bytes: [u8; 8] =
-            bytes
-                .get(..8)
-                .and_then(|b| b.try_into().ok())
-                .ok_or_else(|| {
-                    bad(format!(
-                        "file is {} bytes, shorter than the 8-byte header length",
-                        bytes.len()
-                    ))
-                })?;
-        let header_len = u64::from_le_bytes(len_bytes);
-        let available = bytes.len() as u64 - 8;
-        if header_len > available || header_len > MAX_HEADER_BYTES {
-            return Err(bad(format!(
-                "header length {header_len} exceeds the {available} bytes after it"
-            )));
-        }
-        // Both bounds were checked above, so the cast is lossless.
-        let header_end = 8 + header_len as usize;
-        let header: HashMap<String, serde_json::Value> =
-            serde_json::from_slice(&bytes[8..header_end]).map_err(|source| MiniLmError::Json {
+    pub fn parse(path: &Path, bytes: Vec<u8>) -> Result<Self, MiniLmError> {
+        let (header_len, metadata) =
+            Reader::read_metadata(&bytes).map_err(|e| MiniLmError::SafeTensors {
                 path: path.to_path_buf(),
-                source,
+                reason: e.to_string(),
             })?;
-        let mut entries = HashMap::with_capacity(header.len());
-        for (name, value) in header {
-            if name == "__metadata__" {
-                continue;
-            }
-            let entry: Entry = serde_json::from_value(value)
-                .map_err(|e| bad(format!("header entry `{name}`: {e}")))?;
-            entries.insert(name, entry);
-        }
-        // Drop the header in place so that offsets index from zero.
-        bytes.drain(..header_end);
         Ok(Self {
             path: path.to_path_buf(),
-            entries,
-            data: bytes,
+            metadata,
+            bytes,
+            data_start: 8 + header_len,
         })
     }
 
@@ -104,63 +55,50 @@ impl SafeTensors {
     }
 
     /// The names of all tensors in the file, in no particular order.
-    pub fn names(&self) -> impl Iterator<Item = &str> {
-        self.entries.keys().map(String::as_str)
+    pub fn names(&self) -> impl Iterator<Item = String> {
+        self.metadata.tensors().into_keys()
     }
 
     /// Whether the header lists a tensor called `name`.
     pub fn contains(&self, name: &str) -> bool {
-        self.entries.contains_key(name)
+        self.metadata.info(name).is_some()
     }
 
     /// The shape of tensor `name`, if the header lists it.
     pub fn shape(&self, name: &str) -> Option<&[usize]> {
-        self.entries.get(name).map(|e| e.shape.as_slice())
+        self.metadata.info(name).map(|i| i.shape.as_slice())
     }
 
     /// Decodes tensor `name`, checking that it is F32 and of shape `expected`.
     pub fn f32_tensor(&self, name: &str, expected: &[usize]) -> Result<Vec<f32>, MiniLmError> {
-        let entry = self
-            .entries
-            .get(name)
+        let info = self
+            .metadata
+            .info(name)
             .ok_or_else(|| MiniLmError::MissingTensor {
                 path: self.path.clone(),
                 name: name.to_owned(),
             })?;
-        if entry.dtype != "F32" {
-            return Err(self.bad_tensor(name, format!("dtype is {}, expected F32", entry.dtype)));
+        if info.dtype != Dtype::F32 {
+            return Err(MiniLmError::SafeTensors {
+                path: self.path.clone(),
+                reason: format!("tensor `{name}`: dtype is {:?}, expected F32", info.dtype),
+            });
         }
-        if entry.shape != expected {
+        if info.shape != expected {
             return Err(MiniLmError::TensorShape {
                 path: self.path.clone(),
                 name: name.to_owned(),
-                found: entry.shape.clone(),
+                found: info.shape.clone(),
                 expected: expected.to_vec(),
             });
         }
-        let [start, end] = entry.data_offsets;
-        let count: usize = expected.iter().product();
-        let range_ok = start <= end && end <= self.data.len();
-        if !range_ok || end - start != count * 4 {
-            return Err(self.bad_tensor(
-                name,
-                format!(
-                    "data_offsets [{start}, {end}] do not hold {count} F32 values within the {} data bytes",
-                    self.data.len()
-                ),
-            ));
-        }
-        Ok(self.data[start..end]
+        // `read_metadata` checked that every tensor's bytes match its dtype and shape and
+        // lie inside the file.
+        let (start, end) = info.data_offsets;
+        Ok(self.bytes[self.data_start + start..self.data_start + end]
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect())
-    }
-
-    fn bad_tensor(&self, name: &str, reason: String) -> MiniLmError {
-        MiniLmError::SafeTensors {
-            path: self.path.clone(),
-            reason: format!("tensor `{name}`: {reason}"),
-        }
     }
 }
 
@@ -224,7 +162,6 @@ mod tests {
         let file = build(&[
             ("w", "F32", vec![2], f32_bytes(&[1.0, 2.0])),
             ("ids", "I64", vec![1], vec![0; 8]),
-            ("short", "F32", vec![3], f32_bytes(&[1.0])),
         ]);
         let st = SafeTensors::parse(Path::new("x.safetensors"), file).expect("valid header");
         let msg =
@@ -236,7 +173,6 @@ mod tests {
         );
         assert!(msg(st.f32_tensor("w", &[3])).contains("shape [2]"));
         assert!(msg(st.f32_tensor("ids", &[1])).contains("I64"));
-        assert!(msg(st.f32_tensor("short", &[3])).contains("data_offsets"));
     }
 
     #[test]
@@ -248,8 +184,18 @@ mod tests {
         not_json.extend_from_slice(b"{{{{");
         assert!(matches!(
             SafeTensors::parse(p, not_json),
-            Err(MiniLmError::Json { .. })
+            Err(MiniLmError::SafeTensors { .. })
         ));
+        // A tensor whose bytes do not match its shape, and a file cut short.
+        let short = build(&[("short", "F32", vec![3], f32_bytes(&[1.0]))]);
+        let e = SafeTensors::parse(p, short).err().map(|e| e.to_string());
+        assert!(
+            e.as_deref().is_some_and(|e| e.contains("bad.safetensors")),
+            "{e:?}"
+        );
+        let mut cut = build(&[("w", "F32", vec![2], f32_bytes(&[1.0, 2.0]))]);
+        cut.pop();
+        assert!(SafeTensors::parse(p, cut).is_err());
         let mut bad_entry = 14u64.to_le_bytes().to_vec();
         bad_entry.extend_from_slice(br#"{"w": [1, 2]}"#);
         bad_entry.push(b' ');

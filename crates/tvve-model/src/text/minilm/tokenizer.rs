@@ -1,261 +1,114 @@
-//! The BERT WordPiece tokenizer, read from a HuggingFace `tokenizer.json`.
-//!
-//! It reproduces what the `tokenizers` library does for BERT models: added
-//! (special) tokens written literally in the text are kept whole, the rest
-//! goes through `BertNormalizer` and `BertPreTokenizer` (see `normalize.rs`),
-//! then each word is cut greedily into the longest vocabulary pieces, later
-//! pieces carrying the `##` prefix; a word with no full cut becomes `[UNK]`.
-//! The result is wrapped in `[CLS]` ... `[SEP]` and never padded, because the
-//! model runs one sentence at a time.
+//! The MiniLM tokenizer: HuggingFace's own `tokenizers` crate reading the model's
+//! `tokenizer.json` (BERT uncased: `BertNormalizer`, `BertPreTokenizer`, greedy WordPiece, a
+//! post-processor that wraps the pieces in `[CLS]` ... `[SEP]`), so the ids are those of the
+//! Python library by construction. This file only fixes the settings the encoder relies on:
+//! the file's padding is switched off (the model runs one sentence at a time, unpadded) and its
+//! truncation is replaced by ours (`max_tokens`, special tokens included, cut at the right).
 
-use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use tokenizers::models::ModelWrapper;
+use tokenizers::{Tokenizer, TruncationDirection, TruncationParams, TruncationStrategy};
 
 use super::MiniLmError;
-use super::normalize::{NormalizerOptions, normalize, pre_tokenize};
 
-/// The parts of `tokenizer.json` that a BERT WordPiece tokenizer uses.
-#[derive(Deserialize)]
-struct TokenizerJson {
-    #[serde(default)]
-    added_tokens: Vec<AddedTokenJson>,
-    normalizer: Option<NormalizerJson>,
-    model: ModelJson,
-}
-
-#[derive(Deserialize)]
-struct AddedTokenJson {
-    id: u32,
-    content: String,
-}
-
-#[derive(Deserialize)]
-struct NormalizerJson {
-    #[serde(rename = "type")]
-    kind: String,
-    #[serde(default = "yes")]
-    clean_text: bool,
-    #[serde(default = "yes")]
-    handle_chinese_chars: bool,
-    /// `null` in uncased models: then it follows `lowercase`.
-    #[serde(default)]
-    strip_accents: Option<bool>,
-    #[serde(default = "yes")]
-    lowercase: bool,
-}
-
-#[derive(Deserialize)]
-struct ModelJson {
-    #[serde(rename = "type")]
-    kind: String,
-    vocab: HashMap<String, u32>,
-    #[serde(default = "unk_token")]
-    unk_token: String,
-    #[serde(default = "continuing_prefix")]
-    continuing_subword_prefix: String,
-    #[serde(default = "max_word_chars")]
-    max_input_chars_per_word: usize,
-}
-
-fn yes() -> bool {
-    true
-}
-fn unk_token() -> String {
-    "[UNK]".into()
-}
-fn continuing_prefix() -> String {
-    "##".into()
-}
-fn max_word_chars() -> usize {
-    100
-}
-
-/// A BERT WordPiece tokenizer.
+/// A BERT WordPiece tokenizer set up for one unpadded sentence of at most `max_tokens` ids.
 #[derive(Debug, Clone)]
 pub struct WordPieceTokenizer {
-    vocab: HashMap<String, u32>,
-    /// Added tokens, longest first so that the longest literal match wins.
-    added: Vec<(String, u32)>,
-    normalizer: NormalizerOptions,
-    prefix: String,
-    max_word_chars: usize,
-    unk: u32,
-    cls: u32,
-    sep: u32,
+    inner: Tokenizer,
+    path: PathBuf,
+    max_tokens: usize,
 }
 
 impl WordPieceTokenizer {
     /// Reads a HuggingFace `tokenizer.json` whose model is `WordPiece`.
-    pub fn from_file(path: &Path) -> Result<Self, MiniLmError> {
+    pub fn from_file(path: &Path, max_tokens: usize) -> Result<Self, MiniLmError> {
         let text = std::fs::read_to_string(path).map_err(|source| MiniLmError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_json(path, &text)
+        Self::from_json(path, &text, max_tokens)
     }
 
     /// Parses the text of a `tokenizer.json`; `path` only names it in errors.
-    pub fn from_json(path: &Path, json: &str) -> Result<Self, MiniLmError> {
-        let parsed: TokenizerJson =
-            serde_json::from_str(json).map_err(|source| MiniLmError::Json {
-                path: path.to_path_buf(),
-                source,
-            })?;
-        let field = |field: &str, reason: String| MiniLmError::Field {
+    pub fn from_json(path: &Path, json: &str, max_tokens: usize) -> Result<Self, MiniLmError> {
+        let inner: Tokenizer = serde_json::from_str(json).map_err(|source| MiniLmError::Json {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let field = |field: &str, reason: &str| MiniLmError::Field {
             path: path.to_path_buf(),
             field: field.to_owned(),
-            reason,
+            reason: reason.to_owned(),
         };
-        if parsed.model.kind != "WordPiece" {
+        if !matches!(inner.get_model(), ModelWrapper::WordPiece(_)) {
+            return Err(field("model.type", "is not `WordPiece`, as BERT needs"));
+        }
+        if inner.get_post_processor().is_none() {
             return Err(field(
-                "model.type",
-                format!("is `{}`, expected `WordPiece`", parsed.model.kind),
+                "post_processor",
+                "is missing: BERT needs `[CLS]` ... `[SEP]` around each sentence",
             ));
         }
-        let normalizer = match parsed.normalizer {
-            None => NormalizerOptions {
-                clean_text: false,
-                handle_chinese_chars: false,
-                strip_accents: false,
-                lowercase: false,
-            },
-            Some(n) if n.kind == "BertNormalizer" => NormalizerOptions {
-                clean_text: n.clean_text,
-                handle_chinese_chars: n.handle_chinese_chars,
-                strip_accents: n.strip_accents.unwrap_or(n.lowercase),
-                lowercase: n.lowercase,
-            },
-            Some(n) => {
-                return Err(field(
-                    "normalizer.type",
-                    format!("is `{}`, expected `BertNormalizer`", n.kind),
-                ));
-            }
+        let mut tokenizer = Self {
+            inner,
+            path: path.to_path_buf(),
+            max_tokens: 0,
         };
-        let vocab = parsed.model.vocab;
-        let id_of = |token: &str| {
-            vocab
-                .get(token)
-                .copied()
-                .ok_or_else(|| field("model.vocab", format!("has no token `{token}`")))
-        };
-        let (unk, cls, sep) = (
-            id_of(&parsed.model.unk_token)?,
-            id_of("[CLS]")?,
-            id_of("[SEP]")?,
-        );
-        let mut added: Vec<(String, u32)> = parsed
-            .added_tokens
-            .into_iter()
-            .filter(|t| !t.content.is_empty())
-            .map(|t| (t.content, t.id))
-            .collect();
-        added.sort_by_key(|(content, _)| std::cmp::Reverse(content.len()));
-        Ok(Self {
-            vocab,
-            added,
-            normalizer,
-            prefix: parsed.model.continuing_subword_prefix,
-            max_word_chars: parsed.model.max_input_chars_per_word,
-            unk,
-            cls,
-            sep,
-        })
+        tokenizer.inner.with_padding(None);
+        tokenizer.set_max_tokens(max_tokens)?;
+        Ok(tokenizer)
     }
 
-    /// The largest token id, so that callers can check it against the
-    /// embedding table.
+    /// Sets the longest output in ids, special tokens included (at least 2).
+    pub fn set_max_tokens(&mut self, max_tokens: usize) -> Result<(), MiniLmError> {
+        let max_tokens = max_tokens.max(2);
+        let params = TruncationParams {
+            max_length: max_tokens,
+            strategy: TruncationStrategy::LongestFirst,
+            stride: 0,
+            direction: TruncationDirection::Right,
+        };
+        if let Err(e) = self.inner.with_truncation(Some(params)) {
+            return Err(self.error(format!("truncation to {max_tokens} tokens: {e}")));
+        }
+        self.max_tokens = max_tokens;
+        Ok(())
+    }
+
+    /// The longest output in ids.
+    pub fn max_tokens(&self) -> usize {
+        self.max_tokens
+    }
+
+    /// The largest token id, so that callers can check it against the embedding table.
     pub fn max_id(&self) -> u32 {
-        let vocab_max = self.vocab.values().copied().max().unwrap_or(0);
-        self.added
-            .iter()
-            .map(|&(_, id)| id)
-            .fold(vocab_max, u32::max)
+        self.inner
+            .get_vocab(true)
+            .values()
+            .copied()
+            .max()
+            .unwrap_or(0)
     }
 
-    /// The id of `token` in the vocabulary, if it has one.
+    /// The id of `token` in the vocabulary (added tokens included), if it has one.
     pub fn token_id(&self, token: &str) -> Option<u32> {
-        self.vocab.get(token).copied()
+        self.inner.token_to_id(token)
     }
 
     /// Tokenizes `text` into `[CLS]`, at most `max_tokens - 2` pieces, `[SEP]`.
-    pub fn encode(&self, text: &str, max_tokens: usize) -> Vec<u32> {
-        let mut ids = vec![self.cls];
-        let mut rest = text;
-        while !rest.is_empty() {
-            let (before, special, after) = self.split_added(rest);
-            self.encode_plain(before, &mut ids);
-            ids.extend(special);
-            rest = after;
-        }
-        ids.truncate(max_tokens.saturating_sub(1).max(1));
-        ids.push(self.sep);
-        ids
+    pub fn encode(&self, text: &str) -> Result<Vec<u32>, MiniLmError> {
+        let encoding = self
+            .inner
+            .encode(text, true)
+            .map_err(|e| self.error(format!("encoding {text:?}: {e}")))?;
+        Ok(encoding.get_ids().to_vec())
     }
 
-    /// Splits `text` at the first added token: the text before it, its id
-    /// (if one was found) and the text after it.
-    fn split_added<'t>(&self, text: &'t str) -> (&'t str, Option<u32>, &'t str) {
-        let mut best: Option<(usize, &str, u32)> = None;
-        for (content, id) in &self.added {
-            if let Some(pos) = text.find(content.as_str())
-                && best.is_none_or(|(b, _, _)| pos < b)
-            {
-                best = Some((pos, content, *id));
-            }
-        }
-        match best {
-            Some((pos, content, id)) => (&text[..pos], Some(id), &text[pos + content.len()..]),
-            None => (text, None, ""),
-        }
-    }
-
-    fn encode_plain(&self, text: &str, ids: &mut Vec<u32>) {
-        let normalized = normalize(text, self.normalizer);
-        for word in pre_tokenize(&normalized) {
-            self.word_pieces(word, ids);
-        }
-    }
-
-    /// Greedy longest-match-first WordPiece of one word.
-    fn word_pieces(&self, word: &str, ids: &mut Vec<u32>) {
-        if word.chars().count() > self.max_word_chars {
-            ids.push(self.unk);
-            return;
-        }
-        let first = ids.len();
-        let mut candidate = String::with_capacity(word.len() + self.prefix.len());
-        let mut start = 0;
-        while start < word.len() {
-            let mut found = None;
-            // Char boundaries after `start`, longest piece first.
-            let ends = word[start..]
-                .char_indices()
-                .map(|(i, c)| start + i + c.len_utf8());
-            for end in ends.collect::<Vec<_>>().into_iter().rev() {
-                candidate.clear();
-                if start > 0 {
-                    candidate.push_str(&self.prefix);
-                }
-                candidate.push_str(&word[start..end]);
-                if let Some(&id) = self.vocab.get(&candidate) {
-                    found = Some((id, end));
-                    break;
-                }
-            }
-            match found {
-                Some((id, end)) => {
-                    ids.push(id);
-                    start = end;
-                }
-                None => {
-                    ids.truncate(first);
-                    ids.push(self.unk);
-                    return;
-                }
-            }
+    fn error(&self, reason: String) -> MiniLmError {
+        MiniLmError::Tokenizer {
+            path: self.path.clone(),
+            reason,
         }
     }
 }
@@ -269,27 +122,43 @@ mod tests {
         "##rew", "light", "##bu", "##lb", "##b", "!", ",", "2", "a", "##a",
     ];
 
-    fn tokenizer() -> WordPieceTokenizer {
+    /// A `tokenizer.json` as all-MiniLM-L6-v2's, with a small vocabulary and the file's own
+    /// padding and truncation (which must not apply).
+    fn json(post_processor: bool) -> String {
         let vocab: serde_json::Map<String, serde_json::Value> = VOCAB
             .iter()
             .enumerate()
             .map(|(i, t)| ((*t).to_owned(), i.into()))
             .collect();
-        let json = serde_json::json!({
-            "added_tokens": [{"id": 4, "content": "[MASK]", "special": true}],
+        let mut json = serde_json::json!({
+            "version": "1.0",
+            "truncation": {"max_length": 3, "strategy": "LongestFirst", "stride": 0},
+            "padding": {"strategy": {"Fixed": 128}, "direction": "Right", "pad_to_multiple_of": null,
+                "pad_id": 0, "pad_type_id": 0, "pad_token": "[PAD]"},
+            "added_tokens": [{"id": 4, "content": "[MASK]", "special": true, "single_word": false,
+                "lstrip": false, "rstrip": false, "normalized": false}],
             "normalizer": {"type": "BertNormalizer", "clean_text": true,
                 "handle_chinese_chars": true, "strip_accents": null, "lowercase": true},
             "pre_tokenizer": {"type": "BertPreTokenizer"},
+            "post_processor": {"type": "BertProcessing", "sep": ["[SEP]", 3], "cls": ["[CLS]", 2]},
             "model": {"type": "WordPiece", "unk_token": "[UNK]", "continuing_subword_prefix": "##",
                 "max_input_chars_per_word": 100, "vocab": vocab}
         });
-        WordPieceTokenizer::from_json(Path::new("t.json"), &json.to_string())
+        if !post_processor {
+            json.as_object_mut().unwrap().remove("post_processor");
+        }
+        json.to_string()
+    }
+
+    fn tokenizer(max_tokens: usize) -> WordPieceTokenizer {
+        WordPieceTokenizer::from_json(Path::new("t.json"), &json(true), max_tokens)
             .expect("valid tokenizer")
     }
 
     fn tokens(text: &str) -> Vec<&'static str> {
-        tokenizer()
-            .encode(text, 256)
+        tokenizer(256)
+            .encode(text)
+            .expect("encodes")
             .into_iter()
             .map(|id| VOCAB[id as usize])
             .collect()
@@ -323,35 +192,40 @@ mod tests {
     }
 
     #[test]
-    fn special_tokens_truncation_and_empty() {
+    fn special_tokens_truncation_and_no_padding() {
         assert_eq!(
             tokens("put[MASK] the"),
             ["[CLS]", "put", "[MASK]", "the", "[SEP]"]
         );
         assert_eq!(tokens(""), ["[CLS]", "[SEP]"]);
-        let t = tokenizer();
-        assert_eq!(t.encode("put the cafe in", 4), [2, 5, 6, 3]);
+        let mut t = tokenizer(4);
+        assert_eq!(t.encode("put the cafe in").ok(), Some(vec![2, 5, 6, 3]));
+        t.set_max_tokens(0).expect("clamped to 2");
+        assert_eq!(t.max_tokens(), 2);
+        assert_eq!(t.encode("put the cafe in").ok(), Some(vec![2, 3]));
         assert_eq!(t.max_id(), 20);
+        assert_eq!(t.token_id("##lb"), Some(14));
     }
 
     #[test]
     fn bad_files_name_the_field() {
         let p = Path::new("tok.json");
         let err = |json: &str| {
-            WordPieceTokenizer::from_json(p, json)
+            WordPieceTokenizer::from_json(p, json, 256)
                 .err()
                 .map(|e| e.to_string())
+                .unwrap_or_default()
         };
-        let no_vocab = err(r#"{"model": {"type": "WordPiece"}}"#).unwrap_or_default();
+        let no_vocab = err(r#"{"model": {"type": "WordPiece"}}"#);
         assert!(
             no_vocab.contains("tok.json") && no_vocab.contains("vocab"),
             "{no_vocab}"
         );
-        let bpe = err(r#"{"model": {"type": "BPE", "vocab": {}}}"#).unwrap_or_default();
-        assert!(bpe.contains("model.type"), "{bpe}");
-        let no_cls =
-            err(r#"{"model": {"type": "WordPiece", "vocab": {"[UNK]": 0}}}"#).unwrap_or_default();
-        assert!(no_cls.contains("[CLS]"), "{no_cls}");
-        assert!(err("not json").is_some());
+        let wordlevel =
+            err(r#"{"model": {"type": "WordLevel", "vocab": {"[UNK]": 0}, "unk_token": "[UNK]"}}"#);
+        assert!(wordlevel.contains("model.type"), "{wordlevel}");
+        let bare = err(&json(false));
+        assert!(bare.contains("post_processor"), "{bare}");
+        assert!(err("not json").contains("bad JSON in tok.json"));
     }
 }
