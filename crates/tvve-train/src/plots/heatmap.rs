@@ -63,16 +63,20 @@ pub fn heatmap(
             .build_cartesian_2d(0.0..cols as f64, 0.0..rows as f64)?;
         let column_name = |v: &f64| {
             let i = v.floor() as usize;
-            (v.fract() == 0.5 && i < cols)
-                .then(|| table.columns[i].clone())
-                .unwrap_or_default()
+            if v.fract() == 0.5 && i < cols {
+                table.columns[i].clone()
+            } else {
+                String::new()
+            }
         };
         // Row 0 at the top: y = rows - 0.5 is its centre.
         let row_name = |v: &f64| {
             let i = v.floor() as usize;
-            (v.fract() == 0.5 && i < rows)
-                .then(|| table.rows[rows - 1 - i].clone())
-                .unwrap_or_default()
+            if v.fract() == 0.5 && i < rows {
+                table.rows[rows - 1 - i].clone()
+            } else {
+                String::new()
+            }
         };
         chart
             .configure_mesh()

@@ -61,7 +61,9 @@ pub fn line_panels(
     x_label: &str,
     series: &[Series],
 ) -> Result<(), PlotError> {
-    let finite: Vec<(usize, &Series, Vec<(f64, f64)>)> = series
+    // (palette index, series, its finite points)
+    type Drawn<'s> = (usize, &'s Series, Vec<(f64, f64)>);
+    let finite: Vec<Drawn> = series
         .iter()
         .enumerate()
         .map(|(i, s)| {
