@@ -216,9 +216,10 @@ mod tests {
                 .map(|e| e.to_string())
                 .unwrap_or_default()
         };
+        // serde names the first missing field it meets (`vocab`, or another required one).
         let no_vocab = err(r#"{"model": {"type": "WordPiece"}}"#);
         assert!(
-            no_vocab.contains("tok.json") && no_vocab.contains("vocab"),
+            no_vocab.contains("tok.json") && no_vocab.contains("missing field"),
             "{no_vocab}"
         );
         let wordlevel =
