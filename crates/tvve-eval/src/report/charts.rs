@@ -5,9 +5,10 @@
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use tvve_train::plots::{FONT, PlotError, save_svg, series_colour, short};
+use tvve_train::plots::{Area, FONT, PlotError, save_svg, series_colour, short};
 
 /// Height of one bar, pixels.
 const BAR_PX: u32 = 14;
@@ -33,6 +34,39 @@ fn label_width(names: &[&str]) -> u32 {
         .unwrap_or(0) as u32
         * 8
         + 30
+}
+
+/// A chart with f64 axes on an SVG area.
+type BarAxes<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The axes of a horizontal bar chart: one row per name (top to bottom; row k spans y in
+/// `[r-1-k, r-k]`), values from 0 to 1.3 x `max` along x with ticks and `x_desc`.
+fn bar_axes<'a, 'b>(
+    root: &'a Area<'b>,
+    title: &str,
+    names: &[&str],
+    max: f64,
+    x_desc: &str,
+) -> Result<BarAxes<'a, 'b>, Box<dyn std::error::Error>> {
+    let r = names.len();
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(44)
+        .y_label_area_size(label_width(names))
+        .build_cartesian_2d(0.0..max * 1.3, 0.0..r as f64)?;
+    chart
+        .configure_mesh()
+        .disable_y_mesh()
+        .x_desc(x_desc)
+        .x_labels(6)
+        .x_label_formatter(&|v| short(*v))
+        .y_labels(2 * r + 1)
+        .y_label_formatter(&|v| row_label(names, *v))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    Ok(chart)
 }
 
 /// Grouped horizontal bars into the SVG at `path`: `rows` = (label, one value per series),
@@ -66,22 +100,7 @@ pub fn grouped_bars(
     let height = 130 + 18 * n as u32 + row_px * rows.len() as u32;
     let r = rows.len();
     save_svg(path, (WIDTH, height), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 20))
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(label_width(&names))
-            .build_cartesian_2d(0.0..max * 1.3, 0.0..r as f64)?;
-        chart
-            .configure_mesh()
-            .disable_y_mesh()
-            .x_desc(x_desc)
-            .x_labels(6)
-            .x_label_formatter(&|v| short(*v))
-            .y_labels(2 * r + 1)
-            .y_label_formatter(&|v| row_label(&names, *v))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
+        let mut chart = bar_axes(root, title, &names, max, x_desc)?;
         // Row k (0 = top) spans y in [r-1-k, r-k]; its bars fill the middle 80 %.
         let bar = |k: usize, i: usize| {
             let top = (r - k) as f64 - 0.1 - 0.8 * i as f64 / n as f64;
@@ -159,22 +178,7 @@ pub fn latency_bars(
     let r = series.len();
     let height = 150 + 18 * stages.len() as u32 + 36 * r as u32;
     save_svg(path, (WIDTH, height), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 20))
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(label_width(&names))
-            .build_cartesian_2d(0.0..max * 1.3, 0.0..r as f64)?;
-        chart
-            .configure_mesh()
-            .disable_y_mesh()
-            .x_desc("milliseconds per step")
-            .x_labels(6)
-            .x_label_formatter(&|v| short(*v))
-            .y_labels(2 * r + 1)
-            .y_label_formatter(&|v| row_label(&names, *v))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()?;
+        let mut chart = bar_axes(root, title, &names, max, "milliseconds per step")?;
         let row_y = |i: usize| ((r - i) as f64 - 0.2, (r - 1 - i) as f64 + 0.2);
         for (k, (stage, _)) in stages.iter().enumerate() {
             let colour = series_colour(k);
