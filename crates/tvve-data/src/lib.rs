@@ -44,7 +44,7 @@ pub use keyframes::{KeyframeInput, STOPPING_DELTA, discover_keyframes, discover_
 pub use layout::{EpisodeRef, discover_episodes, episode_ref};
 pub use sample::{
     AUGMENTATION_MARGIN, CollisionLabelFrame, SampleOptions, TargetAction, TrainingSample,
-    episode_keyframes, episode_samples,
+    demo_keyframes, episode_keyframes, episode_samples,
 };
 pub use warning::{INSTRUCTION_FALLBACK_RULE, ReadWarning, WarningKind, fallback_instruction};
 pub use write::{CameraFrame, EpisodeRecord, write_episode};

@@ -5,7 +5,7 @@
 use tvve_geom::{PointCloud, Quaternion, SceneBounds, World};
 
 use crate::keyframes::{KeyframeInput, discover_keyframes};
-use crate::{DataError, Episode};
+use crate::{DataError, Demo, Episode};
 
 /// Which frame's `ignore_collisions` labels the action into keyframe `k`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -116,8 +116,12 @@ pub struct TrainingSample {
 
 /// The keyframes of an episode.
 pub fn episode_keyframes(episode: &Episode) -> Vec<usize> {
-    let inputs: Vec<KeyframeInput> = episode
-        .demo
+    demo_keyframes(&episode.demo)
+}
+
+/// The keyframes of a demo (PerAct's discovery on its gripper states and joint velocities).
+pub fn demo_keyframes(demo: &Demo) -> Vec<usize> {
+    let inputs: Vec<KeyframeInput> = demo
         .observations
         .iter()
         .map(|o| KeyframeInput {

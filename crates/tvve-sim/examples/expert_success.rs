@@ -3,24 +3,9 @@
 //!
 //! `cargo run --release -p tvve-sim --example expert_success -- [SEEDS] [TASK,...|all] [off]`
 
-use tvve_data::{KeyframeInput, discover_keyframes};
+use tvve_data::demo_keyframes;
 use tvve_sim::task::{all_tasks, expand_task_names, task_by_name};
-use tvve_sim::{EnvOptions, ExpertRun, record_expert};
-
-/// PerAct's keyframes of a recorded demo.
-fn keyframes(run: &ExpertRun) -> usize {
-    let frames: Vec<KeyframeInput<'_>> = run
-        .record
-        .demo
-        .observations
-        .iter()
-        .map(|o| KeyframeInput {
-            gripper_open: o.gripper_open,
-            joint_velocities: &o.joint_velocities,
-        })
-        .collect();
-    discover_keyframes(&frames).len()
-}
+use tvve_sim::{EnvOptions, record_expert};
 
 fn main() {
     if let Ok(spec) = std::env::var("KEYFRAMES_OF") {
@@ -30,17 +15,7 @@ fn main() {
         let task = task_by_name(name).expect("a task");
         let variation = seed as usize % task.variations();
         let run = record_expert(task, seed, variation, EnvOptions::blind()).expect("a run");
-        let frames: Vec<KeyframeInput<'_>> = run
-            .record
-            .demo
-            .observations
-            .iter()
-            .map(|o| KeyframeInput {
-                gripper_open: o.gripper_open,
-                joint_velocities: &o.joint_velocities,
-            })
-            .collect();
-        println!("keyframes {:?}", discover_keyframes(&frames));
+        println!("keyframes {:?}", demo_keyframes(&run.record.demo));
         println!("action ends {:?}", run.keyframe_ends);
         return;
     }
@@ -70,7 +45,7 @@ fn main() {
             match record_expert(task_by_name(name).unwrap(), seed, variation, options) {
                 Ok(run) if run.success => {
                     solved += 1;
-                    counts.push(keyframes(&run));
+                    counts.push(demo_keyframes(&run.record.demo).len());
                 }
                 Ok(_) => failed.push(format!("{seed}")),
                 Err(e) => failed.push(format!("{seed} ({e})")),

@@ -6,7 +6,7 @@
 
 use std::ops::RangeInclusive;
 
-use tvve_data::{KeyframeInput, discover_keyframes};
+use tvve_data::demo_keyframes;
 use tvve_sim::task::{COLOURS, task_by_name};
 use tvve_sim::{Env, EnvOptions, ExpertRun, record_expert};
 
@@ -78,17 +78,7 @@ const PUT_ITEM_IN_DRAWER: Expected = Expected {
 
 /// The keyframes PerAct's discovery finds in a recorded demo.
 fn keyframes(run: &ExpertRun) -> usize {
-    let frames: Vec<KeyframeInput<'_>> = run
-        .record
-        .demo
-        .observations
-        .iter()
-        .map(|o| KeyframeInput {
-            gripper_open: o.gripper_open,
-            joint_velocities: &o.joint_velocities,
-        })
-        .collect();
-    discover_keyframes(&frames).len()
+    demo_keyframes(&run.record.demo).len()
 }
 
 /// Every check of one task.

@@ -3,7 +3,7 @@
 //! 48 of 50 seeds with the arm's contacts off and on, doing nothing fails, every demo has the
 //! task's keyframe count, and every phrasing names the variation's choice.
 
-use tvve_data::{KeyframeInput, discover_keyframes};
+use tvve_data::demo_keyframes;
 use tvve_sim::task::{COLOURS, Task, task_by_name};
 use tvve_sim::{Env, EnvOptions, record_expert};
 
@@ -45,17 +45,7 @@ fn expected(name: &str) -> (Keyframes, Vec<String>) {
 
 /// The keyframes `tvve-data` discovers in a recorded demo.
 fn keyframes(run: &tvve_sim::ExpertRun) -> usize {
-    let frames: Vec<KeyframeInput<'_>> = run
-        .record
-        .demo
-        .observations
-        .iter()
-        .map(|o| KeyframeInput {
-            gripper_open: o.gripper_open,
-            joint_velocities: &o.joint_velocities,
-        })
-        .collect();
-    discover_keyframes(&frames).len()
+    demo_keyframes(&run.record.demo).len()
 }
 
 /// Expert success over [`SEEDS`] seeds with and without arm contacts, the keyframe count of every

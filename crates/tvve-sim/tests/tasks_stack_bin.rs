@@ -2,27 +2,17 @@
 //! the initial scene, and the instructions name the colour (expert success over 50 seeds is in
 //! `experts.rs`, for every task).
 
-use tvve_data::{KeyframeInput, discover_keyframes};
+use tvve_data::demo_keyframes;
 use tvve_sim::task::{COLOURS, PutBlockInBin, StackBlocks, Task};
 use tvve_sim::{Env, EnvOptions, record_expert};
 
 /// The keyframes `tvve-data` discovers in a recorded demo.
-fn demo_keyframes(make: fn() -> Box<dyn Task>, seed: u64) -> Vec<usize> {
+fn expert_keyframes(make: fn() -> Box<dyn Task>, seed: u64) -> Vec<usize> {
     let task = make();
     let variation = seed as usize % task.variations();
     let run = record_expert(task, seed, variation, EnvOptions::blind()).unwrap();
     assert!(run.success, "seed {seed}: expert failed");
-    let frames: Vec<KeyframeInput<'_>> = run
-        .record
-        .demo
-        .observations
-        .iter()
-        .map(|o| KeyframeInput {
-            gripper_open: o.gripper_open,
-            joint_velocities: &o.joint_velocities,
-        })
-        .collect();
-    discover_keyframes(&frames)
+    demo_keyframes(&run.record.demo)
 }
 
 /// The poses of every object right after init.
@@ -50,7 +40,7 @@ fn demos_have_a_plausible_number_of_keyframes() {
         (stack as fn() -> Box<dyn Task>, "stack_blocks"),
         (bin, "put_block_in_bin"),
     ] {
-        let keyframes = demo_keyframes(make, 3);
+        let keyframes = expert_keyframes(make, 3);
         eprintln!("{name}: {} keyframes {keyframes:?}", keyframes.len());
         // stack_blocks has 16: per block above it, on it closing and the stop, lifted, over the
         // target, down opening and the stop, up again (a sideways move from the released block

@@ -191,6 +191,32 @@ pub fn top_down(yaw: f64) -> Quaternion {
     tool_from_grasp(Quaternion::from_axis_angle(nalgebra::Vector3::z(), yaw) * down)
 }
 
+/// The gripper pointing along +x (at furniture in front of the robot) with the fingers opening
+/// vertically, in its two rolls (the finger axis up or down): for drawer handles.
+pub(super) fn facing_forward_fingers_vertical(up: bool) -> Quaternion {
+    use nalgebra::{Matrix3, Vector3};
+    // Grasp-frame columns: the finger axis, its cross, the approach ([`tool_from_grasp`]).
+    let r = if up {
+        Matrix3::from_columns(&[Vector3::z(), -Vector3::y(), Vector3::x()])
+    } else {
+        Matrix3::from_columns(&[-Vector3::z(), Vector3::y(), Vector3::x()])
+    };
+    tool_from_grasp(Quaternion::from_matrix(&r))
+}
+
+/// The gripper pointing along +x (into a cupboard or a safe) with the fingers opening along world
+/// y, in its two rolls.
+pub(super) fn facing_forward_fingers_level(up: bool) -> Quaternion {
+    use nalgebra::{Matrix3, Vector3};
+    // Grasp-frame columns: the finger axis, its cross, the approach ([`tool_from_grasp`]).
+    let r = if up {
+        Matrix3::from_columns(&[Vector3::y(), Vector3::z(), Vector3::x()])
+    } else {
+        Matrix3::from_columns(&[-Vector3::y(), -Vector3::z(), Vector3::x()])
+    };
+    tool_from_grasp(Quaternion::from_matrix(&r))
+}
+
 /// The tool (`Panda_tip`) rotation of a grasp frame whose x axis is the direction the fingers
 /// open along and whose z axis is the approach direction. The experts describe their grasps by
 /// such frames; the Franka hand's fingers slide along the tool frame's y axis (as RLBench's

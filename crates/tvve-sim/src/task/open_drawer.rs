@@ -4,7 +4,7 @@
 
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::{ExpertAction, Task, action, check_variation, pose};
+use super::{ExpertAction, Task, action, check_variation, facing_forward_fingers_vertical, pose};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::{Material, Texture};
 use crate::robot::{HOME, IkOptions, solve_ik};
@@ -24,19 +24,6 @@ pub const OPEN_ENOUGH: f64 = 0.15;
 
 /// The task.
 pub struct OpenDrawer;
-
-/// The gripper pointing along +x (towards the cabinet) with the fingers opening vertically, in
-/// its two rolls (the finger axis up or down).
-fn facing_cabinet(up: bool) -> Quaternion {
-    use nalgebra::{Matrix3, Vector3};
-    // Grasp-frame columns: the finger axis, its cross, the approach ([`super::tool_from_grasp`]).
-    let r = if up {
-        Matrix3::from_columns(&[Vector3::z(), -Vector3::y(), Vector3::x()])
-    } else {
-        Matrix3::from_columns(&[-Vector3::z(), Vector3::y(), Vector3::x()])
-    };
-    super::tool_from_grasp(Quaternion::from_matrix(&r))
-}
 
 impl Task for OpenDrawer {
     fn name(&self) -> &'static str {
@@ -133,6 +120,23 @@ pub(super) fn build_cabinet(world: &mut World, rng: &mut SeededRng, variation: u
     }
 }
 
+/// The roll of [`facing_forward_fingers_vertical`] (finger axis up: `true`) in which the arm
+/// reaches every one of `points` (the Panda's wrist limits make one of them unreachable near
+/// the top and bottom of a cabinet); up when neither does.
+pub(super) fn handle_roll(world: &World, points: &[[f64; 3]]) -> bool {
+    let ik = IkOptions {
+        restarts: 16,
+        ..IkOptions::default()
+    };
+    let reachable = |up: bool| {
+        let grip = facing_forward_fingers_vertical(up);
+        points
+            .iter()
+            .all(|p| solve_ik(&world.kinematics, &pose(*p, grip), &HOME, &ik).is_ok())
+    };
+    reachable(true) || !reachable(false)
+}
+
 /// The expert's grasp-and-slide: pre-grasp in front of the handle, grasp it, then move the tool
 /// by `pull` metres along x (negative opens, positive closes).
 pub(super) fn handle_slide(world: &World, pull: f64) -> Vec<ExpertAction> {
@@ -148,22 +152,7 @@ pub(super) fn handle_slide(world: &World, pull: f64) -> Vec<ExpertAction> {
         [h.x, h.y, h.z],
         [h.x + pull, h.y, h.z],
     ];
-    // Take the roll the arm can reach at all three points (the Panda's wrist limits make one
-    // of them unreachable near the top and bottom of the cabinet).
-    let reachable = |grip: Quaternion| {
-        let ik = IkOptions {
-            restarts: 16,
-            ..IkOptions::default()
-        };
-        points
-            .iter()
-            .all(|p| solve_ik(&world.kinematics, &pose(*p, grip), &HOME, &ik).is_ok())
-    };
-    let grip = [true, false]
-        .map(facing_cabinet)
-        .into_iter()
-        .find(|g| reachable(*g))
-        .unwrap_or(facing_cabinet(true));
+    let grip = facing_forward_fingers_vertical(handle_roll(world, &points));
     vec![
         action(points[0], grip, true, false),
         action(points[1], grip, false, true),

@@ -7,10 +7,12 @@
 //! under the cupboard's ceiling), lifts it to the cupboard floor's height, carries it in front of
 //! the opening, moves it in, lowers and releases it, and backs out.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::{COLOURS, ExpertAction, Task, action, check_variation, pose};
+use super::{
+    COLOURS, ExpertAction, Task, action, check_variation, facing_forward_fingers_level, pose,
+};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
 use crate::robot::{HOME, IkOptions, solve_ik};
@@ -41,18 +43,6 @@ const CARRY_GAP: f64 = 0.012;
 
 /// The task.
 pub struct PutGroceriesInCupboard;
-
-/// The gripper pointing along +x (into the cupboard) with the fingers opening along world y, in
-/// its two rolls.
-fn facing_cupboard(up: bool) -> Quaternion {
-    // Grasp-frame columns: the finger axis, its cross, the approach ([`super::tool_from_grasp`]).
-    let r = if up {
-        Matrix3::from_columns(&[Vector3::y(), Vector3::z(), Vector3::x()])
-    } else {
-        Matrix3::from_columns(&[-Vector3::y(), -Vector3::z(), Vector3::x()])
-    };
-    super::tool_from_grasp(Quaternion::from_matrix(&r))
-}
 
 /// The cupboard's interior as (min, max) corners, from the floor board's pose.
 fn interior(world: &World) -> Option<(Vector3<f64>, Vector3<f64>)> {
@@ -179,7 +169,7 @@ impl Task for PutGroceriesInCupboard {
         // Take the roll the arm reaches at every keyframe in turn (each solve starting where the
         // last one ended, as the planner's do), clear of the scene at the pre-grasp.
         let usable = |up: &bool| {
-            let rotation = facing_cupboard(*up);
+            let rotation = facing_forward_fingers_level(*up);
             let ik = IkOptions {
                 restarts: 48,
                 max_iterations: 400,
@@ -194,7 +184,8 @@ impl Task for PutGroceriesInCupboard {
                         .is_ok_and(|next| k != 0 || !in_collision(world, &next))
                 })
         };
-        let rotation = facing_cupboard([true, false].into_iter().find(usable).unwrap_or(true));
+        let rotation =
+            facing_forward_fingers_level([true, false].into_iter().find(usable).unwrap_or(true));
         points
             .iter()
             .enumerate()

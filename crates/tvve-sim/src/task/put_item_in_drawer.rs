@@ -7,15 +7,17 @@
 //! it, pull and let go, up turning the hand to point down, above the block, grasp it, lift, over
 //! the open drawer, down and release, and up.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use tvve_geom::{Quaternion, SeededRng};
 
 use super::compose::{weld, wrap};
+use super::open_drawer::handle_roll;
 use super::wrist::wrist_friendly;
-use super::{ExpertAction, Task, action, check_variation, pose, top_down};
+use super::{
+    ExpertAction, Task, action, check_variation, facing_forward_fingers_vertical, pose, top_down,
+};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
-use crate::robot::{HOME, IkOptions, solve_ik};
 use crate::world::TABLE_TOP_Z;
 use crate::{SimError, World};
 
@@ -42,19 +44,7 @@ pub const ITEM_HALF: f64 = 0.02;
 /// The task.
 pub struct PutItemInDrawer;
 
-/// The gripper pointing along +x (at the chest) with the fingers opening vertically, in its two
-/// rolls.
-fn facing_chest(up: bool) -> Quaternion {
-    // Grasp-frame columns: the finger axis, its cross, the approach ([`super::tool_from_grasp`]).
-    let r = if up {
-        Matrix3::from_columns(&[Vector3::z(), -Vector3::y(), Vector3::x()])
-    } else {
-        Matrix3::from_columns(&[-Vector3::z(), Vector3::y(), Vector3::x()])
-    };
-    super::tool_from_grasp(Quaternion::from_matrix(&r))
-}
-
-/// The hand pitched down from the roll `up` of [`facing_chest`]: its long side stays along x
+/// The hand pitched down from the roll `up` of [`super::facing_forward_fingers_vertical`]: its long side stays along x
 /// (yaw 0 or pi), so it clears the drawer's panel while it turns.
 fn pitched(up: bool) -> Quaternion {
     top_down(if up { 0.0 } else { std::f64::consts::PI })
@@ -64,19 +54,6 @@ fn pitched(up: bool) -> Quaternion {
 /// which it comes down on the block, so it never passes low in front of the block.
 fn lifted(p: &[f64; 3]) -> [f64; 3] {
     [p[0], p[1], TABLE_TOP_Z + CHEST_H + 0.12]
-}
-
-/// Whether the arm reaches the handle's points in roll `up` (as `open_drawer`'s expert: the
-/// Panda's wrist limits rule one roll out near the top and bottom of the chest).
-fn roll_works(world: &World, points: &[[f64; 3]; 3], up: bool) -> bool {
-    let ik = IkOptions {
-        restarts: 16,
-        ..IkOptions::default()
-    };
-    let rotation = facing_chest(up);
-    points
-        .iter()
-        .all(|p| solve_ik(&world.kinematics, &pose(*p, rotation), &HOME, &ik).is_ok())
 }
 
 /// Adds a box by its (min, max) corners in the frame `(origin, no rotation)`.
@@ -248,11 +225,9 @@ impl Task for PutItemInDrawer {
             [h.x, h.y, h.z],
             [h.x - PULL, h.y, h.z],
         ];
-        let up = [true, false]
-            .into_iter()
-            .find(|&up| roll_works(world, &handle_points, up))
-            .unwrap_or(true);
-        let pull = facing_chest(up);
+        // The roll the arm reaches at the handle's points (as `open_drawer`'s expert).
+        let up = handle_roll(world, &handle_points);
+        let pull = facing_forward_fingers_vertical(up);
         let pitched = pitched(up);
         let block = world.object_pose(item);
         let b = block.translation;

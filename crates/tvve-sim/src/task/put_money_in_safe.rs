@@ -9,11 +9,10 @@
 //! them in front of the shelf, slides them in and lets go: six keyframes per demo (PerAct's
 //! RLBench demos: five on average).
 
-use nalgebra::{Matrix3, Vector3};
 use tvve_geom::{Quaternion, SeededRng};
 
 use super::assembly::fixed_box;
-use super::{ExpertAction, Task, action, check_variation, pose};
+use super::{ExpertAction, Task, action, check_variation, facing_forward_fingers_level, pose};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
 use crate::robot::{HOME, IkOptions, solve_ik};
@@ -40,18 +39,6 @@ const INSERT: f64 = 0.04;
 
 /// The task.
 pub struct PutMoneyInSafe;
-
-/// The gripper pointing along +x (into the safe) with the fingers opening along world y, in its
-/// two rolls.
-fn facing_safe(up: bool) -> Quaternion {
-    // Grasp-frame columns: the finger axis, its cross, the approach ([`super::tool_from_grasp`]).
-    let r = if up {
-        Matrix3::from_columns(&[Vector3::y(), Vector3::z(), Vector3::x()])
-    } else {
-        Matrix3::from_columns(&[-Vector3::y(), -Vector3::z(), Vector3::x()])
-    };
-    super::tool_from_grasp(Quaternion::from_matrix(&r))
-}
 
 /// The safe's front face x and centre y, from its base block.
 fn safe_frame(world: &World) -> Option<(f64, f64)> {
@@ -176,7 +163,13 @@ impl Task for PutMoneyInSafe {
         // The roll the arm reaches collision-free from where it starts, and then at every
         // keyframe in turn, each solve starting from the last.
         let usable = |up: &bool| {
-            if plan_motion(world, &pose(points[0], facing_safe(*up)), false).is_err() {
+            if plan_motion(
+                world,
+                &pose(points[0], facing_forward_fingers_level(*up)),
+                false,
+            )
+            .is_err()
+            {
                 return false;
             }
             let ik = IkOptions {
@@ -186,12 +179,18 @@ impl Task for PutMoneyInSafe {
             };
             let mut q = HOME;
             points.iter().enumerate().all(|(k, t)| {
-                solve_ik(&world.kinematics, &pose(*t, facing_safe(*up)), &q, &ik)
-                    .inspect(|next| q = *next)
-                    .is_ok_and(|next| k > 1 || !in_collision(world, &next))
+                solve_ik(
+                    &world.kinematics,
+                    &pose(*t, facing_forward_fingers_level(*up)),
+                    &q,
+                    &ik,
+                )
+                .inspect(|next| q = *next)
+                .is_ok_and(|next| k > 1 || !in_collision(world, &next))
             })
         };
-        let rotation = facing_safe([true, false].into_iter().find(usable).unwrap_or(true));
+        let rotation =
+            facing_forward_fingers_level([true, false].into_iter().find(usable).unwrap_or(true));
         points
             .iter()
             .enumerate()
