@@ -2,12 +2,13 @@
 //! and a pre-norm transformer block (RVT-2's `PreNorm` attention + feed-forward, dropout off so
 //! that a seed fixes a training run).
 
+use crate::fused::gelu;
 use burn::module::Module;
-use burn::nn::{LayerNorm, LayerNormConfig, Linear, LinearConfig};
-use burn::tensor::activation::gelu;
+use burn::nn::{Linear, LinearConfig};
 use burn::tensor::{Bool, Device, Tensor};
 
 use crate::attention::Attention;
+use crate::fused::LayerNorm;
 
 /// `Linear -> GELU -> Linear`.
 #[derive(Module, Debug)]
@@ -44,9 +45,9 @@ impl TransformerBlock {
     /// A block of width `d` with `heads` heads and an `ff_mult * d` hidden layer.
     pub fn new(d: usize, heads: usize, ff_mult: usize, device: &Device) -> Self {
         TransformerBlock {
-            norm_attn: LayerNormConfig::new(d).init(device),
+            norm_attn: LayerNorm::new(d, device),
             attn: Attention::new(d, heads, device),
-            norm_ff: LayerNormConfig::new(d).init(device),
+            norm_ff: LayerNorm::new(d, device),
             ff: FeedForward::new(d, ff_mult * d, d, device),
         }
     }

@@ -21,14 +21,13 @@
 use std::f64::consts::PI;
 
 use burn::module::{Module, Param};
-use burn::nn::{
-    GroupNorm, GroupNormConfig, Initializer, LayerNorm, LayerNormConfig, Linear, LinearConfig,
-};
-use burn::tensor::activation::{gelu, relu, sigmoid, softmax, tanh};
+use burn::nn::{GroupNorm, GroupNormConfig, Initializer, Linear, LinearConfig};
+use burn::tensor::activation::{relu, sigmoid, softmax, tanh};
 use burn::tensor::{Device, Tensor, TensorData};
 use tvve_geom::{LookAtParams, SeededRng};
 
 use crate::ModelConfig;
+use crate::fused::{LayerNorm, gelu};
 use crate::layers::{standard_normal, to_vec};
 
 /// Parameters per view: theta, phi, r, theta_up, phi_up.
@@ -81,7 +80,7 @@ impl Mvep {
             pool_in: LinearConfig::new(128, 128).init(device),
             pool_out: LinearConfig::new(128, 1).init(device),
             global: LinearConfig::new(128, h).init(device),
-            global_norm: LayerNormConfig::new(h).init(device),
+            global_norm: LayerNorm::new(h, device),
             view_hidden: (0..k)
                 .map(|_| LinearConfig::new(h, h).init(device))
                 .collect(),

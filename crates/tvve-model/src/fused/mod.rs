@@ -7,7 +7,15 @@
 //! softmax group ([`softmax_cpu`] on `flex`) and the backward is the closed form
 //! `dx = y * (g - sum(g * y))` over the softmax axis, with `y` kept from the forward, also one
 //! kernel. Inference (no autodiff) gets the same forward.
+//!
+//! Layer norm the same way ([`layer_norm`], [`LayerNorm`]): one kernel forward that keeps each
+//! row's mean and inverse standard deviation, one kernel backward for the input, scale and
+//! shift gradients ([`layer_norm_cpu`]); and GELU ([`gelu`]), one pass each way with the exact
+//! derivative ([`gelu_cpu`]).
 
+mod gelu_cpu;
+mod layer_norm_cpu;
+mod simd;
 mod softmax_cpu;
 
 use burn::backend::autodiff::Autodiff;
@@ -16,7 +24,7 @@ use burn::backend::autodiff::checkpoint::strategy::CheckpointStrategy;
 use burn::backend::autodiff::grads::Gradients;
 use burn::backend::autodiff::ops::{Backward, Ops, OpsKind, unary};
 use burn::backend::flex::FlexTensor;
-use burn::backend::ops::{ActivationOps, FloatTensorOps};
+use burn::backend::ops::{ActivationOps, FloatTensorOps, ModuleOps};
 use burn::backend::tensor::FloatTensor;
 use burn::backend::{Backend, Dispatch, Flex, TensorMetadata, backend_extension};
 use burn::tensor::{DType, Tensor, TensorData};
@@ -41,6 +49,120 @@ pub trait FusedOps: Backend {
         let dot = Self::float_sum_dim(Self::float_mul(g.clone(), y.clone()), dim);
         Self::float_mul(Self::float_sub(g, dot), y)
     }
+
+    /// Layer norm over the last axis, `(x - mean) / sqrt(var + epsilon) * gamma + beta`.
+    fn fused_layer_norm(
+        x: FloatTensor<Self>,
+        gamma: FloatTensor<Self>,
+        beta: FloatTensor<Self>,
+        epsilon: f64,
+    ) -> FloatTensor<Self> {
+        <Self as ModuleOps<Self>>::layer_norm(x, gamma, Some(beta), epsilon)
+    }
+
+    /// [`FusedOps::fused_layer_norm`] for training: the output and each row's `(mean, rstd)`
+    /// (a `[rows * 2]` tensor), which the backward needs.
+    fn fused_layer_norm_with_stats(
+        x: FloatTensor<Self>,
+        gamma: FloatTensor<Self>,
+        beta: FloatTensor<Self>,
+        epsilon: f64,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>) {
+        decomposed_layer_norm::<Self>(x, gamma, beta, epsilon)
+    }
+
+    /// The gradients `(dx, dgamma, dbeta)` of a layer norm from its input `x`, scale `gamma`,
+    /// the forward's `stats` and the output gradient `g` (see [`layer_norm_cpu`]).
+    fn fused_layer_norm_backward(
+        x: FloatTensor<Self>,
+        gamma: FloatTensor<Self>,
+        stats: FloatTensor<Self>,
+        g: FloatTensor<Self>,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>) {
+        decomposed_layer_norm_backward::<Self>(x, gamma, stats, g)
+    }
+
+    /// GELU, `x Phi(x)` (the exact form, as burn's `gelu`).
+    fn fused_gelu(x: FloatTensor<Self>) -> FloatTensor<Self> {
+        <Self as ActivationOps<Self>>::gelu(x)
+    }
+
+    /// The input gradient of [`FusedOps::fused_gelu`]: `g (Phi(x) + x phi(x))`.
+    fn fused_gelu_backward(x: FloatTensor<Self>, g: FloatTensor<Self>) -> FloatTensor<Self> {
+        let cdf = Self::float_div_scalar(
+            Self::float_add_scalar(
+                Self::float_erf(Self::float_div_scalar(
+                    x.clone(),
+                    std::f64::consts::SQRT_2.into(),
+                )),
+                1.0.into(),
+            ),
+            2.0.into(),
+        );
+        let square = Self::float_mul(x.clone(), x.clone());
+        let pdf = Self::float_mul_scalar(
+            Self::float_exp(Self::float_mul_scalar(square, (-0.5).into())),
+            (1.0 / (2.0 * std::f64::consts::PI).sqrt()).into(),
+        );
+        Self::float_mul(g, Self::float_add(cdf, Self::float_mul(x, pdf)))
+    }
+}
+
+/// [`FusedOps::fused_layer_norm_with_stats`] from the backend's standard ops.
+fn decomposed_layer_norm<B: Backend>(
+    x: FloatTensor<B>,
+    gamma: FloatTensor<B>,
+    beta: FloatTensor<B>,
+    epsilon: f64,
+) -> (FloatTensor<B>, FloatTensor<B>) {
+    let (rows, d) = rows_of(&x.shape());
+    let x2 = B::float_reshape(x.clone(), [rows, d].into());
+    let mean = B::float_mean_dim(x2.clone(), 1);
+    let centred = B::float_sub(x2, mean.clone());
+    let var = B::float_mean_dim(B::float_mul(centred.clone(), centred), 1);
+    let std = B::float_sqrt(B::float_add_scalar(var, epsilon.into()));
+    let rstd = B::float_recip(std);
+    let stats = B::float_reshape(B::float_cat(vec![mean, rstd], 1), [2 * rows].into());
+    let y = <B as ModuleOps<B>>::layer_norm(x, gamma, Some(beta), epsilon);
+    (y, stats)
+}
+
+/// [`FusedOps::fused_layer_norm_backward`] from the backend's standard ops.
+fn decomposed_layer_norm_backward<B: Backend>(
+    x: FloatTensor<B>,
+    gamma: FloatTensor<B>,
+    stats: FloatTensor<B>,
+    g: FloatTensor<B>,
+) -> (FloatTensor<B>, FloatTensor<B>, FloatTensor<B>) {
+    let shape = x.shape();
+    let (rows, d) = rows_of(&shape);
+    let x = B::float_reshape(x, [rows, d].into());
+    let g = B::float_reshape(g, [rows, d].into());
+    let stats = B::float_reshape(stats, [rows, 2].into());
+    let mean = B::float_slice(stats.clone(), &[(0..rows).into(), (0..1).into()]);
+    let rstd = B::float_slice(stats, &[(0..rows).into(), (1..2).into()]);
+    let xhat = B::float_mul(B::float_sub(x, mean), rstd.clone());
+    let gamma_row = B::float_reshape(gamma, [1, d].into());
+    let h = B::float_mul(g.clone(), gamma_row);
+    let a = B::float_mean_dim(h.clone(), 1);
+    let b = B::float_mean_dim(B::float_mul(h.clone(), xhat.clone()), 1);
+    let dx = B::float_mul(
+        rstd,
+        B::float_sub(B::float_sub(h, a), B::float_mul(xhat.clone(), b)),
+    );
+    let dgamma = B::float_sum_dim(B::float_mul(g.clone(), xhat), 0);
+    let dbeta = B::float_sum_dim(g, 0);
+    (
+        B::float_reshape(dx, shape),
+        B::float_reshape(dgamma, [d].into()),
+        B::float_reshape(dbeta, [d].into()),
+    )
+}
+
+/// `(rows, d)` of a tensor normalised over its last axis.
+fn rows_of(shape: &burn::tensor::Shape) -> (usize, usize) {
+    let d = shape[shape.num_dims() - 1];
+    (shape.num_elements() / d.max(1), d)
 }
 
 /// `[outer, len, inner]` around axis `dim` of `shape`.
@@ -88,6 +210,97 @@ impl FusedOps for Flex {
             }
         }
     }
+
+    fn fused_layer_norm(
+        x: FlexTensor,
+        gamma: FlexTensor,
+        beta: FlexTensor,
+        epsilon: f64,
+    ) -> FlexTensor {
+        Self::fused_layer_norm_with_stats(x, gamma, beta, epsilon).0
+    }
+
+    fn fused_layer_norm_with_stats(
+        x: FlexTensor,
+        gamma: FlexTensor,
+        beta: FlexTensor,
+        epsilon: f64,
+    ) -> (FlexTensor, FlexTensor) {
+        let shape = x.shape();
+        match (
+            contiguous_f32(x.clone()),
+            contiguous_f32(gamma.clone()),
+            contiguous_f32(beta.clone()),
+        ) {
+            (Some((x, rx)), Some((gamma, rg)), Some((beta, rb))) => {
+                let (y, stats) = layer_norm_cpu::forward(
+                    &x.storage::<f32>()[rx],
+                    &gamma.storage::<f32>()[rg],
+                    &beta.storage::<f32>()[rb],
+                    epsilon as f32,
+                );
+                let rows = stats.len() / 2;
+                (
+                    FlexTensor::from_data(TensorData::new(y, shape)),
+                    FlexTensor::from_data(TensorData::new(stats, [2 * rows])),
+                )
+            }
+            _ => decomposed_layer_norm::<Self>(x, gamma, beta, epsilon),
+        }
+    }
+
+    fn fused_layer_norm_backward(
+        x: FlexTensor,
+        gamma: FlexTensor,
+        stats: FlexTensor,
+        g: FlexTensor,
+    ) -> (FlexTensor, FlexTensor, FlexTensor) {
+        let shape = x.shape();
+        let d = gamma.shape().num_elements();
+        match (
+            contiguous_f32(x.clone()),
+            contiguous_f32(gamma.clone()),
+            contiguous_f32(stats.clone()),
+            contiguous_f32(g.clone()),
+        ) {
+            (Some((x, rx)), Some((gamma, rgm)), Some((stats, rs)), Some((g, rg))) => {
+                let (dx, dgamma, dbeta) = layer_norm_cpu::backward(
+                    &x.storage::<f32>()[rx],
+                    &g.storage::<f32>()[rg],
+                    &gamma.storage::<f32>()[rgm],
+                    &stats.storage::<f32>()[rs],
+                );
+                (
+                    FlexTensor::from_data(TensorData::new(dx, shape)),
+                    FlexTensor::from_data(TensorData::new(dgamma, [d])),
+                    FlexTensor::from_data(TensorData::new(dbeta, [d])),
+                )
+            }
+            _ => decomposed_layer_norm_backward::<Self>(x, gamma, stats, g),
+        }
+    }
+
+    fn fused_gelu(x: FlexTensor) -> FlexTensor {
+        let shape = x.shape();
+        match contiguous_f32(x.clone()) {
+            Some((x, range)) => {
+                let y = gelu_cpu::forward(&x.storage::<f32>()[range]);
+                FlexTensor::from_data(TensorData::new(y, shape))
+            }
+            None => <Self as ActivationOps<Self>>::gelu(x),
+        }
+    }
+
+    fn fused_gelu_backward(x: FlexTensor, g: FlexTensor) -> FlexTensor {
+        let shape = x.shape();
+        match (contiguous_f32(x), contiguous_f32(g)) {
+            (Some((x, rx)), Some((g, rg))) if g.shape() == shape => {
+                let dx = gelu_cpu::backward(&x.storage::<f32>()[rx], &g.storage::<f32>()[rg]);
+                FlexTensor::from_data(TensorData::new(dx, shape))
+            }
+            _ => panic!("gelu backward: f32 input and gradient of the same shape"),
+        }
+    }
 }
 
 impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
@@ -118,6 +331,141 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
             OpsKind::Tracked(prep) => prep.finish((y.clone(), dim), y),
             OpsKind::UnTracked(prep) => prep.finish(y),
         }
+    }
+
+    fn fused_layer_norm(
+        x: FloatTensor<Self>,
+        gamma: FloatTensor<Self>,
+        beta: FloatTensor<Self>,
+        epsilon: f64,
+    ) -> FloatTensor<Self> {
+        #[derive(Debug)]
+        struct LayerNormOp;
+
+        impl<B: FusedOps> Backward<B, 3> for LayerNormOp {
+            /// The input, the scale and the forward's per-row `(mean, rstd)`.
+            type State = (FloatTensor<B>, FloatTensor<B>, FloatTensor<B>);
+
+            fn backward(
+                self,
+                ops: Ops<Self::State, 3>,
+                grads: &mut Gradients,
+                _checkpointer: &mut Checkpointer,
+            ) {
+                let [node_x, node_gamma, node_beta] = ops.parents;
+                let g = grads.consume::<B>(&ops.node);
+                let (x, gamma, stats) = ops.state;
+                let (dx, dgamma, dbeta) = B::fused_layer_norm_backward(x, gamma, stats, g);
+                for (node, grad) in [(node_x, dx), (node_gamma, dgamma), (node_beta, dbeta)] {
+                    if let Some(node) = node {
+                        grads.register::<B>(node.id, grad);
+                    }
+                }
+            }
+        }
+
+        let nodes = [x.node(), gamma.node(), beta.node()];
+        let (x, gamma, beta) = (
+            x.into_primitive(),
+            gamma.into_primitive(),
+            beta.into_primitive(),
+        );
+        match LayerNormOp.prepare::<C>(nodes).compute_bound().stateful() {
+            OpsKind::Tracked(prep) => {
+                let (y, stats) =
+                    B::fused_layer_norm_with_stats(x.clone(), gamma.clone(), beta, epsilon);
+                prep.finish((x, gamma, stats), y)
+            }
+            OpsKind::UnTracked(prep) => prep.finish(B::fused_layer_norm(x, gamma, beta, epsilon)),
+        }
+    }
+
+    fn fused_gelu(x: FloatTensor<Self>) -> FloatTensor<Self> {
+        #[derive(Debug)]
+        struct Gelu;
+
+        impl<B: FusedOps> Backward<B, 1> for Gelu {
+            /// The input.
+            type State = FloatTensor<B>;
+
+            fn backward(
+                self,
+                ops: Ops<Self::State, 1>,
+                grads: &mut Gradients,
+                _checkpointer: &mut Checkpointer,
+            ) {
+                let x = ops.state;
+                unary::<B, _>(ops.parents, ops.node, grads, |g| {
+                    B::fused_gelu_backward(x, g)
+                });
+            }
+        }
+
+        let guard = x.node();
+        let x = x.into_primitive();
+        match Gelu.prepare::<C>([guard]).compute_bound().stateful() {
+            OpsKind::Tracked(prep) => {
+                let y = B::fused_gelu(x.clone());
+                prep.finish(x, y)
+            }
+            OpsKind::UnTracked(prep) => prep.finish(B::fused_gelu(x)),
+        }
+    }
+}
+
+/// GELU as one op with its exact derivative (see the module comment).
+pub fn gelu<const D: usize>(x: Tensor<D>) -> Tensor<D> {
+    Tensor::from_dispatch(<Dispatch as FusedOps>::fused_gelu(x.into_dispatch()))
+}
+
+/// Layer norm of `x` over its last axis with scale `gamma` and shift `beta` (`[d]` each), as
+/// one op (see the module comment).
+pub fn layer_norm<const D: usize>(
+    x: Tensor<D>,
+    gamma: Tensor<1>,
+    beta: Tensor<1>,
+    epsilon: f64,
+) -> Tensor<D> {
+    Tensor::from_dispatch(<Dispatch as FusedOps>::fused_layer_norm(
+        x.into_dispatch(),
+        gamma.into_dispatch(),
+        beta.into_dispatch(),
+        epsilon,
+    ))
+}
+
+/// burn-nn's `LayerNorm` (the same parameters, initialisation and record, so checkpoints load
+/// either way) computed by [`layer_norm`].
+#[derive(burn::module::Module, Debug)]
+pub struct LayerNorm {
+    /// The scale, initialised to ones.
+    pub gamma: burn::module::Param<Tensor<1>>,
+    /// The shift, initialised to zeros (always present, as burn-nn's default).
+    pub beta: Option<burn::module::Param<Tensor<1>>>,
+    /// Added to the variance.
+    pub epsilon: f64,
+}
+
+impl LayerNorm {
+    /// A layer norm over `d` features with burn-nn's defaults (`epsilon = 1e-5`).
+    pub fn new(d: usize, device: &burn::tensor::Device) -> Self {
+        let config = burn::nn::LayerNormConfig::new(d);
+        let nn = config.init(device);
+        LayerNorm {
+            gamma: nn.gamma,
+            beta: nn.beta,
+            epsilon: config.epsilon,
+        }
+    }
+
+    /// Normalises the last axis of `x`.
+    pub fn forward<const D: usize>(&self, x: Tensor<D>) -> Tensor<D> {
+        let gamma = self.gamma.val();
+        let beta = match &self.beta {
+            Some(b) => b.val(),
+            None => gamma.zeros_like(),
+        };
+        layer_norm(x, gamma, beta, self.epsilon)
     }
 }
 
@@ -170,5 +518,82 @@ mod tests {
         let x: Tensor<2> = Tensor::random([6, 7], Distribution::Normal(0.0, 3.0), &device);
         let sums = to_vec(softmax(x, 1).sum_dim(1));
         close(&sums, &[1.0; 6], 1e-6);
+    }
+
+    /// The fused layer norm and its three gradients agree with burn-nn's `LayerNorm` (the
+    /// decomposed ops) with the same weights, on a 3-D input.
+    #[test]
+    fn fused_layer_norm_matches_burn_nn_and_its_gradients() {
+        let device = Device::flex().autodiff();
+        device.seed(11);
+        let d = 24;
+        let gamma: Tensor<1> = Tensor::random([d], Distribution::Uniform(0.5, 1.5), &device);
+        let beta: Tensor<1> = Tensor::random([d], Distribution::Uniform(-0.5, 0.5), &device);
+        let mut theirs = burn::nn::LayerNormConfig::new(d).init(&device);
+        theirs.gamma = burn::module::Param::from_tensor(gamma.clone());
+        theirs.beta = Some(burn::module::Param::from_tensor(beta.clone()));
+        let ours = super::LayerNorm {
+            gamma: burn::module::Param::from_tensor(gamma),
+            beta: Some(burn::module::Param::from_tensor(beta)),
+            epsilon: 1e-5,
+        };
+        let x: Tensor<3> = Tensor::random([3, 7, d], Distribution::Normal(1.0, 2.0), &device);
+        let w: Tensor<3> = Tensor::random([3, 7, d], Distribution::Default, &device);
+        let (xa, xb) = (x.clone().require_grad(), x.require_grad());
+        let (ya, yb) = (ours.forward(xa.clone()), theirs.forward(xb.clone()));
+        close(&to_vec(ya.clone()), &to_vec(yb.clone()), 1e-5);
+        let ga = (ya * w.clone()).sum().backward();
+        let gb = (yb * w).sum().backward();
+        close(
+            &to_vec(xa.grad(&ga).unwrap()),
+            &to_vec(xb.grad(&gb).unwrap()),
+            1e-4,
+        );
+        let pa = [ours.gamma.val(), ours.beta.clone().unwrap().val()];
+        let pb = [theirs.gamma.val(), theirs.beta.clone().unwrap().val()];
+        for (a, b) in pa.into_iter().zip(pb) {
+            close(
+                &to_vec(a.grad(&ga).unwrap()),
+                &to_vec(b.grad(&gb).unwrap()),
+                1e-4,
+            );
+        }
+    }
+
+    /// Without autodiff (inference) the fused forward gives zero-mean, unit-variance rows.
+    #[test]
+    fn fused_layer_norm_without_autodiff_normalises_rows() {
+        let device = Device::flex();
+        let norm = super::LayerNorm::new(16, &device);
+        let x: Tensor<2> = Tensor::random([5, 16], Distribution::Normal(3.0, 2.0), &device);
+        let y = norm.forward(x);
+        let rows = to_vec(y);
+        for r in rows.chunks(16) {
+            let mean = r.iter().sum::<f32>() / 16.0;
+            let var = r.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / 16.0;
+            assert!(
+                mean.abs() < 1e-5 && (var - 1.0).abs() < 1e-3,
+                "{mean} {var}"
+            );
+        }
+    }
+
+    /// The fused GELU equals burn's exact GELU forward, and autodiff hands the output gradient
+    /// to the kernel's exact derivative (burn's own backward is the tanh approximation's).
+    #[test]
+    fn fused_gelu_matches_burn_forward_and_uses_the_exact_derivative() {
+        let device = Device::flex().autodiff();
+        device.seed(5);
+        let x: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Normal(0.0, 2.0), &device);
+        let w: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Default, &device);
+        close(
+            &to_vec(super::gelu(x.clone())),
+            &to_vec(activation::gelu(x.clone())),
+            2e-6,
+        );
+        let xa = x.clone().require_grad();
+        let grads = (super::gelu(xa.clone()) * w.clone()).sum().backward();
+        let want = super::gelu_cpu::backward(&to_vec(x), &to_vec(w));
+        close(&to_vec(xa.grad(&grads).unwrap()), &want, 1e-6);
     }
 }

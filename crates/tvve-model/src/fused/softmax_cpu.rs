@@ -10,6 +10,8 @@
 
 use rayon::prelude::*;
 
+use super::simd::{LANES, dispatched, max_of, sum_of};
+
 /// Elements per rayon task (a few L2-sized pieces of work per thread on a 2-core machine).
 const TASK_ELEMS: usize = 1 << 15;
 
@@ -35,69 +37,6 @@ pub fn exp_f32(x: f32) -> f32 {
         + 0.5;
     let e = (p * r * r + r + 1.0) * f32::from_bits(((k + 127) << 23) as u32);
     if x < -87.3 { 0.0 } else { e }
-}
-
-/// Runs `$body` compiled for AVX2 + FMA when the CPU has them, portably otherwise (the same
-/// dispatch as `tvve-render`'s; the results of both paths are identical because Rust never
-/// contracts `a * b + c` into an FMA by itself).
-macro_rules! dispatched {
-    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
-        $(#[$meta])*
-        fn $name($($arg: $ty),*) {
-            #[inline(always)]
-            fn portable($($arg: $ty),*) $body
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx2,fma")]
-            fn on_avx2($($arg: $ty),*) {
-                portable($($arg),*)
-            }
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX2 and FMA, checked just above.
-                return unsafe { on_avx2($($arg),*) };
-            }
-            portable($($arg),*)
-        }
-    };
-}
-
-/// Lanes of the hand-unrolled reductions (one AVX register of f32).
-const LANES: usize = 8;
-
-/// `max` over a slice with `LANES` independent accumulators, so that it vectorises.
-#[inline(always)]
-fn max_of(xs: &[f32]) -> f32 {
-    let mut acc = [f32::NEG_INFINITY; LANES];
-    let chunks = xs.chunks_exact(LANES);
-    let tail = chunks.remainder();
-    for c in chunks {
-        for j in 0..LANES {
-            acc[j] = if c[j] > acc[j] { c[j] } else { acc[j] };
-        }
-    }
-    let mut m = tail
-        .iter()
-        .fold(f32::NEG_INFINITY, |m, &x| if x > m { x } else { m });
-    for a in acc {
-        m = if a > m { a } else { m };
-    }
-    m
-}
-
-/// `sum` with `LANES` accumulators.
-#[inline(always)]
-fn sum_of(xs: &[f32]) -> f32 {
-    let mut acc = [0.0f32; LANES];
-    let chunks = xs.chunks_exact(LANES);
-    let tail: f32 = chunks.remainder().iter().sum();
-    for c in chunks {
-        for j in 0..LANES {
-            acc[j] += c[j];
-        }
-    }
-    acc.iter().sum::<f32>() + tail
 }
 
 dispatched! {
