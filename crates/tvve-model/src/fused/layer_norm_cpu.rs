@@ -94,7 +94,7 @@ dispatched! {
 pub fn forward(x: &[f32], gamma: &[f32], beta: &[f32], eps: f32) -> (Vec<f32>, Vec<f32>) {
     let d = gamma.len();
     assert!(
-        d > 0 && x.len() % d == 0 && beta.len() == d,
+        d > 0 && x.len().is_multiple_of(d) && beta.len() == d,
         "layer norm: {} values are not rows of {d} (beta {})",
         x.len(),
         beta.len()
@@ -119,7 +119,10 @@ pub fn backward(
 ) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
     let d = gamma.len();
     assert!(
-        d > 0 && x.len() % d == 0 && g.len() == x.len() && stats.len() == 2 * (x.len() / d),
+        d > 0
+            && x.len().is_multiple_of(d)
+            && g.len() == x.len()
+            && stats.len() == 2 * (x.len() / d),
         "layer norm backward: sizes x {} g {} stats {} for rows of {d}",
         x.len(),
         g.len(),
