@@ -13,8 +13,10 @@ use super::softmax_cpu::exp_f32;
 /// Elements per rayon task.
 const TASK_ELEMS: usize = 1 << 15;
 
-/// `erf(x)` to about 2e-7 absolute: Abramowitz & Stegun 7.1.26 (a rational polynomial in
-/// `t = 1 / (1 + p |x|)` times `exp(-x^2)`), odd-extended; branch-free so that it vectorises.
+/// `erf(x)` to about 4e-7 absolute: Abramowitz & Stegun 7.1.26 (a rational polynomial in
+/// `t = 1 / (1 + p |x|)` times `exp(-x^2)`), odd-extended, and below `|x| = 0.25`, where that
+/// form loses digits to `1 - poly exp(-x^2)`, the Maclaurin series to `x^9`. Both are computed
+/// and one selected, branch-free, so that it vectorises.
 #[inline(always)]
 pub fn erf_f32(x: f32) -> f32 {
     const P: f32 = 0.327_591_1;
@@ -29,6 +31,12 @@ pub fn erf_f32(x: f32) -> f32 {
     let t = 1.0 / (1.0 + P * ax);
     let poly = t * (A[0] + t * (A[1] + t * (A[2] + t * (A[3] + t * A[4]))));
     let e = 1.0 - poly * exp_f32(-ax * ax);
+    // 2 / sqrt(pi) (x - x^3/3 + x^5/10 - x^7/42 + x^9/216); the next term is < 2e-10 here.
+    let x2 = ax * ax;
+    let series = 1.128_379_2
+        * ax
+        * (1.0 + x2 * (-1.0 / 3.0 + x2 * (0.1 + x2 * (-1.0 / 42.0 + x2 * (1.0 / 216.0)))));
+    let e = if ax < 0.25 { series } else { e };
     e.copysign(x)
 }
 

@@ -193,9 +193,12 @@ mod tests {
             let (y, stats) = forward(&x, &gamma, &beta, 1e-5);
             let (dx, dgamma, dbeta) = backward(&x, &g, &gamma, &stats);
             let [ry, rdx, rdgamma, rdbeta] = reference(&x, &g, &gamma, &beta, 1e-5);
+            // f32 rounding in dx grows with 1 / std: rows of nearly equal values are
+            // ill-conditioned (the f64 reference differs by ~rstd * 1e-6 there).
+            let rstd_max = stats.chunks(2).map(|s| s[1] as f64).fold(1.0, f64::max);
             for (name, got, want, tol) in [
-                ("y", &y, &ry, 2e-4), ("dx", &dx, &rdx, 1e-3), ("dgamma", &dgamma, &rdgamma, 2e-3),
-                ("dbeta", &dbeta, &rdbeta, 1e-4),
+                ("y", &y, &ry, 2e-4), ("dx", &dx, &rdx, 1e-4 * rstd_max),
+                ("dgamma", &dgamma, &rdgamma, 2e-3), ("dbeta", &dbeta, &rdbeta, 1e-4),
             ] {
                 for (i, (a, b)) in got.iter().zip(want.iter()).enumerate() {
                     let scale = 1.0f64.max(b.abs());
