@@ -1,5 +1,6 @@
 //! Evaluation errors: each names the option, task or file involved.
 
+use tvve_model::pipeline::ObserverError;
 use tvve_sim::SimError;
 use tvve_train::TrainError;
 
@@ -20,6 +21,9 @@ pub enum EvalError {
     /// The run could not be loaded or the model rejected an input.
     #[error(transparent)]
     Run(#[from] TrainError),
+    /// A step observer (a recording) failed.
+    #[error("recording the steps: {0}")]
+    Observer(#[from] ObserverError),
     /// A file could not be read or written.
     #[error("{path}: {message}")]
     Io {

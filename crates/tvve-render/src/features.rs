@@ -75,6 +75,20 @@ impl FeatureImages {
         &self.data[start..start + n]
     }
 
+    /// The colour channels of one view as u8 RGB, row-major HWC (what an image file or a viewer
+    /// takes).
+    pub fn rgb_u8(&self, view: usize) -> Vec<u8> {
+        let planes = [channel::R, channel::G, channel::B].map(|c| self.plane(view, c));
+        let n = self.width * self.height;
+        let mut out = Vec::with_capacity(3 * n);
+        for i in 0..n {
+            for p in &planes {
+                out.push((p[i].clamp(0.0, 1.0) * 255.0).round() as u8);
+            }
+        }
+        out
+    }
+
     /// The value at `(view, channel, row, col)`.
     pub fn at(&self, view: usize, channel: usize, row: usize, col: usize) -> f32 {
         self.plane(view, channel)[row * self.width + col]

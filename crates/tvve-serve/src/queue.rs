@@ -19,7 +19,7 @@ use axum::http::StatusCode;
 use burn::tensor::Device;
 use tokio::sync::oneshot;
 use tvve_model::ModelConfig;
-use tvve_model::pipeline::Action;
+use tvve_model::pipeline::{Action, StepContext, StepObserver};
 use tvve_train::run::TrainedRun;
 
 use crate::validate::PreparedRequest;
@@ -68,8 +68,14 @@ pub struct Policy {
 
 impl Policy {
     /// Starts the worker, which loads `run` on `device`; returns once the run is loaded.
-    /// `queue` (>= 1) requests may wait while one runs.
-    pub fn spawn(run: &Path, device: Device, queue: usize) -> Result<Policy, ServeError> {
+    /// `queue` (>= 1) requests may wait while one runs. `observer`, if given, sees every step
+    /// (numbered by request) and is finished when the worker stops.
+    pub fn spawn(
+        run: &Path,
+        device: Device,
+        queue: usize,
+        observer: Option<Box<dyn StepObserver>>,
+    ) -> Result<Policy, ServeError> {
         if queue == 0 {
             return Err(ServeError::Option {
                 option: "queue".into(),
@@ -91,7 +97,7 @@ impl Policy {
                         vocabulary: run.vocabulary.len(),
                     };
                     if loaded_tx.send(Ok(info)).is_ok() {
-                        work(&run, jobs);
+                        work(&run, jobs, observer);
                     }
                 }
                 Err(source) => {
@@ -165,8 +171,8 @@ impl Drop for Policy {
     }
 }
 
-fn work(run: &TrainedRun, jobs: Receiver<Job>) {
-    for job in jobs {
+fn work(run: &TrainedRun, jobs: Receiver<Job>, mut observer: Option<Box<dyn StepObserver>>) {
+    for (number, job) in jobs.into_iter().enumerate() {
         if job.reply.is_closed() || Instant::now() >= job.deadline {
             continue;
         }
@@ -174,7 +180,21 @@ fn work(run: &TrainedRun, jobs: Receiver<Job>) {
         let r = job.request;
         let result = catch_unwind(AssertUnwindSafe(|| {
             let obs = run.observation(r.cloud, r.gripper, &r.instruction, r.task.index, r.step);
-            run.act(&obs, &r.options)
+            let (action, trace) = run.act_traced(&obs, &r.options)?;
+            if let Some(observer) = &mut observer {
+                let context = StepContext {
+                    task: &r.task.name,
+                    instruction: &r.instruction,
+                    episode: number,
+                    step: r.step,
+                    views: r.options.views.name(),
+                };
+                // A recording that fails must not fail the robot's request.
+                if let Err(e) = observer.observe(&context, &obs, &action, &trace) {
+                    eprintln!("warning: request {number}: {e}");
+                }
+            }
+            Ok::<_, tvve_train::TrainError>(action)
         }));
         let result = match result {
             Ok(Ok(action)) => Ok(StepDone {
@@ -191,6 +211,11 @@ fn work(run: &TrainedRun, jobs: Receiver<Job>) {
             )),
         };
         let _ = job.reply.send(result);
+    }
+    if let Some(mut observer) = observer
+        && let Err(e) = observer.finish()
+    {
+        eprintln!("warning: {e}");
     }
 }
 

@@ -19,6 +19,7 @@ use burn::tensor::Device;
 use http_body_util::{BodyExt, LengthLimitError, Limited};
 use tokio::sync::oneshot;
 use tvve_geom::SceneBounds;
+use tvve_model::pipeline::StepObserver;
 
 use crate::info::info_document;
 use crate::protocol::reply::{view_params, virtual_cameras};
@@ -77,6 +78,18 @@ impl Server {
         addr: SocketAddr,
         options: ServeOptions,
     ) -> Result<Server, ServeError> {
+        Server::start_observed(run, device, addr, options, None)
+    }
+
+    /// [`Server::start`] with `observer` seeing every model step (e.g. a Rerun recording,
+    /// finished when the server stops).
+    pub fn start_observed(
+        run: &Path,
+        device: Device,
+        addr: SocketAddr,
+        options: ServeOptions,
+        observer: Option<Box<dyn StepObserver>>,
+    ) -> Result<Server, ServeError> {
         if options.timeout.is_zero() {
             return Err(ServeError::Option {
                 option: "timeout-s".into(),
@@ -97,7 +110,7 @@ impl Server {
                 source,
             }
         };
-        let policy = Policy::spawn(run, device, options.queue)?;
+        let policy = Policy::spawn(run, device, options.queue, observer)?;
         let listener = std::net::TcpListener::bind(addr).map_err(io("binding"))?;
         listener.set_nonblocking(true).map_err(io("configuring"))?;
         let local = listener

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use burn::tensor::Device;
 use tvve_geom::{PointCloud, World};
 use tvve_model::ModelConfig;
-use tvve_model::pipeline::{Action, Language, Observation, StepOptions, Tvve};
+use tvve_model::pipeline::{ActTrace, Action, Language, Observation, StepOptions, Tvve};
 use tvve_model::text::Vocabulary;
 
 use crate::{TrainError, checkpoint};
@@ -153,6 +153,15 @@ impl TrainedRun {
         options: &StepOptions,
     ) -> Result<Action, TrainError> {
         Ok(self.model.act(&self.config, observation, options)?)
+    }
+
+    /// [`TrainedRun::act`] with what the policy saw (both stages' views and heatmaps).
+    pub fn act_traced(
+        &self,
+        observation: &Observation,
+        options: &StepOptions,
+    ) -> Result<(Action, ActTrace), TrainError> {
+        Ok(self.model.act_traced(&self.config, observation, options)?)
     }
 }
 

@@ -5,6 +5,7 @@ mod cli;
 mod commands;
 mod memory;
 mod png_out;
+mod recording;
 mod view_spec;
 
 use std::process::ExitCode;

@@ -32,19 +32,6 @@ pub fn write_png(path: &Path, width: usize, height: usize, rgb: bool, data: &[u8
     result.with_context(|| format!("writing {}", path.display()))
 }
 
-/// The rgb channels of one view as u8 HWC.
-pub fn view_rgb(images: &FeatureImages, view: usize) -> Vec<u8> {
-    let planes = [channel::R, channel::G, channel::B].map(|c| images.plane(view, c));
-    let n = images.width() * images.height();
-    let mut out = Vec::with_capacity(3 * n);
-    for i in 0..n {
-        for p in &planes {
-            out.push((p[i].clamp(0.0, 1.0) * 255.0).round() as u8);
-        }
-    }
-    out
-}
-
 /// The depth channel of one view as u8 grayscale: valid pixels from 255 (nearest) to 40
 /// (farthest), empty pixels 0.
 pub fn view_depth(images: &FeatureImages, view: usize) -> Vec<u8> {

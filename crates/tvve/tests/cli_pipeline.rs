@@ -1,5 +1,6 @@
 //! The quickstart's path at smoke size, through the binary: `sim gen` -> `train` (all stages,
-//! `tiny` config) -> `eval` (JSON) -> `viz` (PNGs and actions).
+//! `tiny` config) -> `eval` (JSON) -> `viz` (PNGs and actions), and `--rerun` on both: a Rerun
+//! file with the `rerun` feature, an error that says how to get it without.
 
 use std::process::Command;
 
@@ -94,5 +95,46 @@ fn demos_train_eval_viz() {
         &s(&viz),
     ]);
     assert!(!ok && err.contains("--frame 9999"), "{err}");
+
+    let recordings = [dir.join("eval.rrd"), dir.join("viz.rrd")];
+    let (eval_ok, _, eval_err) = tvve(&[
+        "eval",
+        "--run",
+        &s(&run),
+        "--episodes",
+        "1",
+        "--repeats",
+        "1",
+        "--rerun",
+        &s(&recordings[0]),
+    ]);
+    let (viz_ok, _, viz_err) = tvve(&[
+        "viz",
+        &s(&episode),
+        "--run",
+        &s(&run),
+        "--out",
+        &s(&viz),
+        "--rerun",
+        &s(&recordings[1]),
+    ]);
+    for (ok, err, file) in [
+        (eval_ok, eval_err, &recordings[0]),
+        (viz_ok, viz_err, &recordings[1]),
+    ] {
+        if cfg!(feature = "rerun") {
+            assert!(ok, "{err}");
+            let bytes = std::fs::read(file).unwrap();
+            // Rerun's file header: the `RRF2` four-character code.
+            assert!(
+                bytes.len() > 10_000 && bytes.starts_with(b"RRF2"),
+                "{}",
+                bytes.len()
+            );
+        } else {
+            assert!(!ok && err.contains("--features rerun"), "{err}");
+            assert!(!file.exists());
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -6,8 +6,9 @@
 use std::time::Instant;
 
 use tvve_geom::{Pose, SceneBounds, SeededRng};
-use tvve_model::pipeline::{ActTrace, Action, Observation, StepOptions, ViewSource};
-use tvve_render::channel;
+use tvve_model::pipeline::{
+    ActTrace, Action, Observation, StepContext, StepObserver, StepOptions, ViewSource,
+};
 use tvve_sim::Env;
 use tvve_train::run::TrainedRun;
 
@@ -74,7 +75,7 @@ impl ViewTrace {
             stage1_point: action.stage1_point,
             action_position: action.position,
             size: images.width(),
-            views_rgb: (0..images.views()).map(|v| view_rgb(images, v)).collect(),
+            views_rgb: (0..images.views()).map(|v| images.rgb_u8(v)).collect(),
             heatmaps: trace.stage2_heatmaps,
         }
     }
@@ -97,6 +98,9 @@ pub struct ModelPolicy {
     plan: TracePlan,
     traces: Vec<ViewTrace>,
     episode: Option<(usize, EpisodeSpec)>,
+    observer: Option<Box<dyn StepObserver>>,
+    /// Episodes begun so far (the observer's episode number).
+    episodes_begun: usize,
 }
 
 impl ModelPolicy {
@@ -109,7 +113,21 @@ impl ModelPolicy {
             plan: TracePlan::default(),
             traces: Vec::new(),
             episode: None,
+            observer: None,
+            episodes_begun: 0,
         }
+    }
+
+    /// Hands every step to `observer` (e.g. a Rerun recording); episodes are numbered in the
+    /// order they run, over tasks, repeats and view ablations.
+    pub fn with_observer(mut self, observer: Box<dyn StepObserver>) -> Self {
+        self.observer = Some(observer);
+        self
+    }
+
+    /// The observer, taken out (to finish it).
+    pub fn take_observer(&mut self) -> Option<Box<dyn StepObserver>> {
+        self.observer.take()
     }
 
     /// Keep the views of the first `steps` steps of the first `episodes` episodes per task.
@@ -144,11 +162,7 @@ impl ModelPolicy {
 
 /// The CLI / table name of a view source.
 pub fn views_name(views: ViewSource) -> &'static str {
-    match views {
-        ViewSource::Learned => "learned",
-        ViewSource::Fixed => "fixed",
-        ViewSource::Random => "random",
-    }
+    views.name()
 }
 
 /// The view source called `name`.
@@ -182,6 +196,7 @@ impl Policy for ModelPolicy {
     fn reset(&mut self, _env: &Env, spec: &EpisodeSpec) -> Result<(), EvalError> {
         let task = self.run.task_index(&spec.task)?;
         self.episode = Some((task, spec.clone()));
+        self.episodes_begun += 1;
         Ok(())
     }
 
@@ -218,8 +233,18 @@ impl Policy for ModelPolicy {
             mvt2_head: t.mvt2_head,
             total: start.elapsed().as_secs_f64() * 1e3,
         };
+        let views = views_name(self.views);
+        if let Some(observer) = &mut self.observer {
+            let context = StepContext {
+                task: &spec.task,
+                instruction: &spec.instruction,
+                episode: self.episodes_begun - 1,
+                step,
+                views,
+            };
+            observer.observe(&context, &observation, &action, &trace)?;
+        }
         if spec.repeat == 0 && spec.index < self.plan.episodes && step < self.plan.steps {
-            let views = views_name(self.views);
             let t = ViewTrace::new(
                 &spec.task,
                 spec.index,
@@ -236,17 +261,4 @@ impl Policy for ModelPolicy {
             latency: Some(latency),
         }))
     }
-}
-
-/// The rgb channels of one rendered view as u8 HWC.
-pub fn view_rgb(images: &tvve_render::FeatureImages, view: usize) -> Vec<u8> {
-    let planes = [channel::R, channel::G, channel::B].map(|c| images.plane(view, c));
-    let n = images.width() * images.height();
-    let mut out = Vec::with_capacity(3 * n);
-    for i in 0..n {
-        for p in &planes {
-            out.push((p[i].clamp(0.0, 1.0) * 255.0).round() as u8);
-        }
-    }
-    out
 }

@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use crate::pointcloud::{Frame, Point, Similarity};
 use crate::{GeomError, Pose};
 
 /// How camera coordinates map to pixels.
@@ -118,6 +119,27 @@ impl Camera {
     /// Image height in pixels.
     pub fn height(&self) -> usize {
         self.height
+    }
+
+    /// The same camera in the frame `map` leads to: the eye moved by `map`, an orthographic
+    /// window scaled by its factor, angles kept, so it sees the mapped scene on the same pixels.
+    /// This turns the cube-frame virtual cameras into world-frame ones for a viewer.
+    pub fn through<From: Frame, To: Frame>(&self, map: &Similarity<From, To>) -> Camera {
+        let eye = map.apply(Point::new(self.camera_to_world.translation.into()));
+        let projection = match self.projection {
+            Projection::Orthographic { half_width } => Projection::Orthographic {
+                half_width: half_width * map.scale(),
+            },
+            other => other,
+        };
+        Camera {
+            camera_to_world: Pose {
+                rotation: self.camera_to_world.rotation,
+                translation: eye.xyz.into(),
+            },
+            projection,
+            ..*self
+        }
     }
 
     /// The camera position in the frame it is posed in.
@@ -246,5 +268,33 @@ mod tests {
         // Behind the camera: no projection.
         let behind = cam.unproject(10.0, 10.0, -1.0);
         assert!(cam.project(behind).is_none());
+    }
+
+    proptest::proptest! {
+        /// A camera through a similarity puts the mapped point on the same pixel, at the depth
+        /// scaled by the factor (orthographic and perspective alike).
+        #[test]
+        fn through_a_similarity_keeps_pixels(
+            x in -0.5f64..0.5, y in -0.5f64..0.5, z in -0.5f64..0.5,
+            factor in 0.1f64..8.0, cx in -1.0f64..1.0, cy in -1.0f64..1.0, cz in -1.0f64..1.0,
+            ortho in proptest::bool::ANY,
+        ) {
+            use crate::pointcloud::Cube;
+            let pose = crate::camera::look_at(
+                Vector3::new(0.3, -2.0, 0.4), Vector3::zeros(), Vector3::new(0.0, 0.0, 1.0),
+            ).unwrap();
+            let projection = if ortho {
+                Projection::Orthographic { half_width: 1.0 }
+            } else {
+                Projection::Perspective { fov_y_deg: 40.0 }
+            };
+            let cam = Camera::new(pose, projection, 64, 64).unwrap();
+            let map = Similarity::zoom(Point::<Cube>::new([cx, cy, cz]), factor).unwrap();
+            let p = Point::<Cube>::new([x, y, z]);
+            let a = cam.project(Vector3::from(p.xyz)).unwrap();
+            let b = cam.through(&map).project(Vector3::from(map.apply(p).xyz)).unwrap();
+            proptest::prop_assert!((a.u - b.u).abs() < 1e-9 && (a.v - b.v).abs() < 1e-9);
+            proptest::prop_assert!((a.depth * factor - b.depth).abs() < 1e-9);
+        }
     }
 }

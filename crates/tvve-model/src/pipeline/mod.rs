@@ -7,11 +7,13 @@
 //! the TaskMoE terms and what stage 2's rewards need); [`Tvve::act`] is greedy inference.
 
 mod inputs;
+mod observer;
 mod step;
 mod teacher;
 mod types;
 
 pub use inputs::{ActionTarget, Language, Observation, Prepared, prepare_stage1, prepare_stage2};
+pub use observer::{ObserverError, StepContext, StepObserver};
 pub use types::{ActTrace, Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource};
 
 use burn::module::Module;

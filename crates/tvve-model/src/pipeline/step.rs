@@ -461,6 +461,8 @@ impl Tvve {
             stage1_heatmaps: heatmaps1,
             stage2_images: prep2.images,
             stage2_heatmaps: heatmaps2,
+            cube_to_world: to_world,
+            zoomed_to_world: zoom.inverse().then(&to_world),
         };
         let action = Action {
             position,

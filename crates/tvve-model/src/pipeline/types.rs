@@ -3,7 +3,7 @@
 
 use burn::tensor::Tensor;
 use serde::Serialize;
-use tvve_geom::{Camera, LookAtParams, Pose, SceneBounds};
+use tvve_geom::{Camera, Cube, LookAtParams, Pose, SceneBounds, Similarity, World};
 use tvve_render::FeatureImages;
 
 use crate::layers::to_vec;
@@ -20,6 +20,17 @@ pub enum ViewSource {
     Fixed,
     /// Uniformly random views in MVEP's ranges.
     Random,
+}
+
+impl ViewSource {
+    /// The CLI and table name: `learned`, `fixed` or `random`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ViewSource::Learned => "learned",
+            ViewSource::Fixed => "fixed",
+            ViewSource::Random => "random",
+        }
+    }
 }
 
 /// How a step runs.
@@ -155,6 +166,29 @@ pub struct ActTrace {
     pub stage2_images: FeatureImages,
     /// The stage-2 heatmaps.
     pub stage2_heatmaps: Vec<Vec<f32>>,
+    /// Stage 1's cube frame to the world (RVT-2's `place_pc_in_cube`, inverted).
+    pub cube_to_world: Similarity<Cube, World>,
+    /// Stage 2's zoomed frame to the world (the zoom around the stage-1 point, inverted, then
+    /// [`Self::cube_to_world`]).
+    pub zoomed_to_world: Similarity<Cube, World>,
+}
+
+impl ActTrace {
+    /// The stage-1 cameras in the world frame (metres): what a viewer draws as frusta.
+    pub fn stage1_cameras_world(&self) -> Vec<Camera> {
+        self.stage1_cameras
+            .iter()
+            .map(|c| c.through(&self.cube_to_world))
+            .collect()
+    }
+
+    /// `cameras` (an action's stage-2 cameras, zoomed frame) in the world frame.
+    pub fn stage2_cameras_world(&self, cameras: &[Camera]) -> Vec<Camera> {
+        cameras
+            .iter()
+            .map(|c| c.through(&self.zoomed_to_world))
+            .collect()
+    }
 }
 
 /// Wall time of each part of an inference step, milliseconds.

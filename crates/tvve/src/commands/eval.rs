@@ -82,12 +82,25 @@ pub struct EvalArgs {
     /// component composed with every keyframe orientation.
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub noise_deg: Option<f64>,
+    /// Record every step of `--run`'s episodes to a Rerun file: the fused cloud, both stages' camera frusta with
+    /// their views and heatmaps, and the action, on `step` / `episode` timelines (needs a build
+    /// with `--features rerun`; open it with `rerun FILE.rrd`).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
     let bounds = bounds(&args.bounds)?;
     let suite = Suite::parse(&args.suite)?;
     let noise = expert_noise(args)?;
+    if let Some(path) = &args.rerun
+        && args.run.is_none()
+    {
+        bail!(
+            "--rerun {} records a trained run's steps: it needs --run",
+            path.display()
+        );
+    }
     let mut entries: Vec<Entry> = Vec::new();
     let mut traces = Vec::new();
     let mut sources: Vec<PathBuf> = args.run.iter().cloned().collect();
@@ -131,6 +144,13 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         let first_views = parse_views(&args.views[0])?;
         let mut policy = ModelPolicy::new(run, first_views, bounds).with_traces(1, TRACE_STEPS);
         policy.check_tasks(&tasks)?;
+        if let Some(path) = args
+            .rerun
+            .as_ref()
+            .filter(|_| Some(source) == args.run.as_ref())
+        {
+            policy = policy.with_observer(crate::recording::rerun_observer(path, "tvve eval")?);
+        }
         let options = options(args, tasks, bounds);
         for name in &args.views {
             let views = parse_views(name)?;
@@ -138,6 +158,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             let report = run_one(&mut policy, &options, suite, views_name(views))?;
             entries.push((policy.describe(), report));
             traces.extend(policy.take_traces());
+        }
+        if let Some(mut observer) = policy.take_observer() {
+            observer.finish()?;
         }
     }
     if entries.is_empty() {

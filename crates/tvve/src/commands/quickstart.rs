@@ -123,6 +123,7 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
         report: Some(report.clone()),
         noise_mm: None,
         noise_deg: None,
+        rerun: None,
     })?;
     // The held-out errors beside the success table: what the policy gets wrong, in mm and deg.
     let rows = tvve_train::validation::last_validations(&run_dir)?;

@@ -10,7 +10,7 @@ use tvve_render::scene::{TabletopScene, rlbench_like_cameras};
 use tvve_render::{RenderOptions, Renderer};
 
 use crate::cli::{ProjectionArg, RenderArgs};
-use crate::png_out::{view_depth, view_rgb, write_png};
+use crate::png_out::{view_depth, write_png};
 use crate::view_spec::{parse_bounds, parse_views};
 
 /// Camera size of the demo's RGB-D sensors (RLBench's 128 px).
@@ -71,7 +71,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             w,
             h,
             true,
-            &view_rgb(&images, i),
+            &images.rgb_u8(i),
         )?;
         write_png(
             &args.out.join(format!("{stem}_depth.png")),

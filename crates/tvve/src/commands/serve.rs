@@ -36,6 +36,11 @@ pub struct ServeArgs {
     /// Largest request body in MiB; larger ones are answered 413.
     #[arg(long, default_value_t = 64.0, allow_negative_numbers = true)]
     pub max_body_mb: f64,
+    /// Record every step to a Rerun file: the fused cloud, both stages' camera frusta with
+    /// their views and heatmaps, and the action, one `episode` per request (needs a build
+    /// with `--features rerun`; open it with `rerun FILE.rrd`).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
 }
 
 /// Runs the server until it fails or the process is stopped.
@@ -43,7 +48,11 @@ pub fn run(args: &ServeArgs) -> Result<()> {
     let options = options(args)?;
     let device = burn::tensor::Device::flex();
     eprintln!("loading {} ...", args.run.display());
-    let server = Server::start(&args.run, device, args.addr, options)
+    let observer = match &args.rerun {
+        Some(path) => Some(crate::recording::rerun_observer(path, "tvve serve")?),
+        None => None,
+    };
+    let server = Server::start_observed(&args.run, device, args.addr, options, observer)
         .with_context(|| format!("tvve serve --run {}", args.run.display()))?;
     eprintln!(
         "listening on http://{} (POST /act, GET /info, GET /healthz)",

@@ -12,7 +12,7 @@ use tvve_eval::ViewTrace;
 use tvve_eval::policy::model::{parse_views, views_name};
 use tvve_eval::report::views::{row_caption, views_figure};
 use tvve_geom::SceneBounds;
-use tvve_model::pipeline::StepOptions;
+use tvve_model::pipeline::{StepContext, StepOptions};
 use tvve_train::run::{GripperState, TrainedRun};
 
 #[derive(Debug, Clone, Args)]
@@ -37,6 +37,11 @@ pub struct VizArgs {
     /// View sources drawn, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "fixed,learned")]
     pub views: Vec<String>,
+    /// Record the frame (one step per view source) to a Rerun file: the fused cloud, both stages' camera frusta with
+    /// their views and heatmaps, and the action, on `step` / `episode` timelines (needs a build
+    /// with `--features rerun`; open it with `rerun FILE.rrd`).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
 }
 
 pub fn run(args: &VizArgs) -> Result<()> {
@@ -89,6 +94,10 @@ pub fn run(args: &VizArgs) -> Result<()> {
         .filter(|&&k| k < args.frame)
         .count();
     let observation = run.observation(cloud, gripper, &instruction, task_index, step);
+    let mut observer = match &args.rerun {
+        Some(path) => Some(crate::recording::rerun_observer(path, "tvve viz")?),
+        None => None,
+    };
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let mut actions = Vec::new();
@@ -103,6 +112,16 @@ pub fn run(args: &VizArgs) -> Result<()> {
             .act_traced(&run.config, &observation, &options)
             .map_err(tvve_train::TrainError::from)?;
         let label = views_name(views);
+        if let Some(observer) = &mut observer {
+            let context = StepContext {
+                task: &task,
+                instruction: &instruction,
+                episode: 0,
+                step,
+                views: label,
+            };
+            observer.observe(&context, &observation, &action, &trace)?;
+        }
         let t = ViewTrace::new(&task, 0, args.frame, label, &observation, &action, trace);
         let path = args.out.join(format!("{label}_views.png"));
         views_figure(std::slice::from_ref(&t)).save(&path)?;
@@ -114,6 +133,9 @@ pub fn run(args: &VizArgs) -> Result<()> {
                 json!({"position": [p.translation.x, p.translation.y, p.translation.z], "rotation_xyzw": p.rotation.to_xyzw()})
             }).collect::<Vec<_>>(),
         }));
+    }
+    if let Some(mut observer) = observer {
+        observer.finish()?;
     }
     println!(
         "{}",
