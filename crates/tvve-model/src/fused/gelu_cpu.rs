@@ -33,7 +33,7 @@ pub fn erf_f32(x: f32) -> f32 {
     let e = 1.0 - poly * exp_f32(-ax * ax);
     // 2 / sqrt(pi) (x - x^3/3 + x^5/10 - x^7/42 + x^9/216); the next term is < 2e-10 here.
     let x2 = ax * ax;
-    let series = 1.128_379_2
+    let series = std::f32::consts::FRAC_2_SQRT_PI
         * ax
         * (1.0 + x2 * (-1.0 / 3.0 + x2 * (0.1 + x2 * (-1.0 / 42.0 + x2 * (1.0 / 216.0)))));
     let e = if ax < 0.25 { series } else { e };
