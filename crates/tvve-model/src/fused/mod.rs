@@ -89,23 +89,28 @@ pub trait FusedOps: Backend {
 
     /// The input gradient of [`FusedOps::fused_gelu`]: `g (Phi(x) + x phi(x))`.
     fn fused_gelu_backward(x: FloatTensor<Self>, g: FloatTensor<Self>) -> FloatTensor<Self> {
-        let cdf = Self::float_div_scalar(
-            Self::float_add_scalar(
-                Self::float_erf(Self::float_div_scalar(
-                    x.clone(),
-                    std::f64::consts::SQRT_2.into(),
-                )),
-                1.0.into(),
-            ),
-            2.0.into(),
-        );
-        let square = Self::float_mul(x.clone(), x.clone());
-        let pdf = Self::float_mul_scalar(
-            Self::float_exp(Self::float_mul_scalar(square, (-0.5).into())),
-            (1.0 / (2.0 * std::f64::consts::PI).sqrt()).into(),
-        );
-        Self::float_mul(g, Self::float_add(cdf, Self::float_mul(x, pdf)))
+        decomposed_gelu_backward::<Self>(x, g)
     }
+}
+
+/// [`FusedOps::fused_gelu_backward`] from the backend's standard ops.
+fn decomposed_gelu_backward<B: Backend>(x: FloatTensor<B>, g: FloatTensor<B>) -> FloatTensor<B> {
+    let cdf = B::float_div_scalar(
+        B::float_add_scalar(
+            B::float_erf(B::float_div_scalar(
+                x.clone(),
+                std::f64::consts::SQRT_2.into(),
+            )),
+            1.0.into(),
+        ),
+        2.0.into(),
+    );
+    let square = B::float_mul(x.clone(), x.clone());
+    let pdf = B::float_mul_scalar(
+        B::float_exp(B::float_mul_scalar(square, (-0.5).into())),
+        (1.0 / (2.0 * std::f64::consts::PI).sqrt()).into(),
+    );
+    B::float_mul(g, B::float_add(cdf, B::float_mul(x, pdf)))
 }
 
 /// [`FusedOps::fused_layer_norm_with_stats`] from the backend's standard ops.
@@ -293,12 +298,12 @@ impl FusedOps for Flex {
 
     fn fused_gelu_backward(x: FlexTensor, g: FlexTensor) -> FlexTensor {
         let shape = x.shape();
-        match (contiguous_f32(x), contiguous_f32(g)) {
+        match (contiguous_f32(x.clone()), contiguous_f32(g.clone())) {
             (Some((x, rx)), Some((g, rg))) if g.shape() == shape => {
                 let dx = gelu_cpu::backward(&x.storage::<f32>()[rx], &g.storage::<f32>()[rg]);
                 FlexTensor::from_data(TensorData::new(dx, shape))
             }
-            _ => panic!("gelu backward: f32 input and gradient of the same shape"),
+            _ => decomposed_gelu_backward::<Self>(x, g),
         }
     }
 }
@@ -595,5 +600,46 @@ mod tests {
         let grads = (super::gelu(xa.clone()) * w.clone()).sum().backward();
         let want = super::gelu_cpu::backward(&to_vec(x), &to_vec(w));
         close(&to_vec(xa.grad(&grads).unwrap()), &want, 1e-6);
+    }
+
+    /// The standard-op fallbacks (other backends, non-f32 tensors) compute what the kernels
+    /// compute: layer norm's output, statistics and three gradients, and GELU's gradient.
+    #[test]
+    fn decomposed_fallbacks_match_the_kernels() {
+        use burn::backend::Flex;
+        use burn::backend::flex::FlexTensor;
+        use burn::tensor::TensorData;
+
+        use super::{FusedOps, contiguous_f32};
+
+        let host = |t: FlexTensor| {
+            let (t, range) = contiguous_f32(t).unwrap();
+            t.storage::<f32>()[range].to_vec()
+        };
+        let mut rng = tvve_geom::SeededRng::new(9);
+        let mut draw = |n: usize, lo: f64, hi: f64| -> Vec<f32> {
+            (0..n).map(|_| rng.uniform(lo, hi) as f32).collect()
+        };
+        let t = |v: Vec<f32>, shape: Vec<usize>| FlexTensor::from_data(TensorData::new(v, shape));
+        let (x, g) = (draw(6 * 10, -2.0, 3.0), draw(6 * 10, -1.0, 1.0));
+        let (gamma, beta) = (draw(10, 0.5, 1.5), draw(10, -0.5, 0.5));
+        let x3 = || t(x.clone(), vec![2, 3, 10]);
+        let (gm, bt, gr) = (
+            || t(gamma.clone(), vec![10]),
+            || t(beta.clone(), vec![10]),
+            || t(g.clone(), vec![2, 3, 10]),
+        );
+        let (ya, sa) = <Flex as FusedOps>::fused_layer_norm_with_stats(x3(), gm(), bt(), 1e-5);
+        let (yb, sb) = super::decomposed_layer_norm::<Flex>(x3(), gm(), bt(), 1e-5);
+        close(&host(ya), &host(yb), 1e-5);
+        close(&host(sa.clone()), &host(sb), 1e-5);
+        let a = <Flex as FusedOps>::fused_layer_norm_backward(x3(), gm(), sa.clone(), gr());
+        let b = super::decomposed_layer_norm_backward::<Flex>(x3(), gm(), sa, gr());
+        close(&host(a.0), &host(b.0), 1e-5);
+        close(&host(a.1), &host(b.1), 1e-5);
+        close(&host(a.2), &host(b.2), 1e-5);
+        let da = <Flex as FusedOps>::fused_gelu_backward(x3(), gr());
+        let db = super::decomposed_gelu_backward::<Flex>(x3(), gr());
+        close(&host(da), &host(db), 1e-6);
     }
 }

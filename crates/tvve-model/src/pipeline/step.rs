@@ -10,7 +10,7 @@ use burn::tensor::{Bool, Device, Int, Tensor, TensorData};
 use rayon::prelude::*;
 use tvve_geom::rotation::bins_to_quat;
 use tvve_geom::{
-    Camera, Cube, CubePoint, LookAtParams, Pose, Projection, SeededRng, Similarity, cube_cameras,
+    Camera, Cube, CubePoint, LookAtParams, Projection, SeededRng, Similarity, cube_cameras,
 };
 use tvve_render::{RenderOptions, most_likely_point};
 
@@ -22,6 +22,7 @@ use super::inputs::{
 use super::teacher::teacher_bins;
 use super::types::{
     ActTrace, Action, LossTerms, StageTimings, StepOptions, StepOutput, ViewSource,
+    zoomed_cameras_to_world,
 };
 use crate::head::Teacher;
 use crate::layers::{int_tensor, to_vec};
@@ -443,17 +444,9 @@ impl Tvve {
         let to_world = to_cube.inverse();
         let position = to_world.apply(zoom.inverse().apply(p2)).xyz;
         let rotation = bins_to_quat([bins[0], bins[1], bins[2]])?;
-        let cameras_world = cams2
+        let cameras_world = zoomed_cameras_to_world(&cams2, &zoom, &to_world)
             .iter()
-            .map(|c| {
-                let pose = c.camera_to_world();
-                let eye = CubePoint::new(pose.translation.into());
-                let eye = to_world.apply(zoom.inverse().apply(eye)).xyz;
-                Pose {
-                    rotation: pose.rotation,
-                    translation: eye.into(),
-                }
-            })
+            .map(|c| *c.camera_to_world())
             .collect();
         let trace = ActTrace {
             stage1_cameras: cams1,
@@ -462,7 +455,7 @@ impl Tvve {
             stage2_images: prep2.images,
             stage2_heatmaps: heatmaps2,
             cube_to_world: to_world,
-            zoomed_to_world: zoom.inverse().then(&to_world),
+            zoom,
         };
         let action = Action {
             position,

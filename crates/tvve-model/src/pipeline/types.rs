@@ -168,9 +168,8 @@ pub struct ActTrace {
     pub stage2_heatmaps: Vec<Vec<f32>>,
     /// Stage 1's cube frame to the world (RVT-2's `place_pc_in_cube`, inverted).
     pub cube_to_world: Similarity<Cube, World>,
-    /// Stage 2's zoomed frame to the world (the zoom around the stage-1 point, inverted, then
-    /// [`Self::cube_to_world`]).
-    pub zoomed_to_world: Similarity<Cube, World>,
+    /// Stage 2's zoom around the stage-1 point (cube frame to the zoomed frame).
+    pub zoom: Similarity<Cube, Cube>,
 }
 
 impl ActTrace {
@@ -182,13 +181,24 @@ impl ActTrace {
             .collect()
     }
 
-    /// `cameras` (an action's stage-2 cameras, zoomed frame) in the world frame.
+    /// `cameras` (an action's stage-2 cameras, zoomed frame) in the world frame; their poses
+    /// are the action's `cameras_world`.
     pub fn stage2_cameras_world(&self, cameras: &[Camera]) -> Vec<Camera> {
-        cameras
-            .iter()
-            .map(|c| c.through(&self.zoomed_to_world))
-            .collect()
+        zoomed_cameras_to_world(cameras, &self.zoom, &self.cube_to_world)
     }
+}
+
+/// Cameras of stage 2's zoomed frame in the world frame: the zoom undone, then the cube left.
+pub(crate) fn zoomed_cameras_to_world(
+    cameras: &[Camera],
+    zoom: &Similarity<Cube, Cube>,
+    cube_to_world: &Similarity<Cube, World>,
+) -> Vec<Camera> {
+    let unzoom = zoom.inverse();
+    cameras
+        .iter()
+        .map(|c| c.through(&unzoom).through(cube_to_world))
+        .collect()
 }
 
 /// Wall time of each part of an inference step, milliseconds.
