@@ -119,6 +119,8 @@ pub struct TrainArgs {
     /// Continue from RUN's latest checkpoint.
     #[arg(long)]
     pub resume: bool,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
 }
 
 #[derive(Debug, Subcommand)]
@@ -378,6 +380,8 @@ pub struct BenchTrainArgs {
     /// optimiser), the analytic FLOPs, and a GEMM peak measured in the same run.
     #[arg(long)]
     pub profile: bool,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
 }
 
 #[derive(Debug, Args)]
@@ -391,6 +395,8 @@ pub struct BenchModelArgs {
     /// Comma-separated presets or TOML files.
     #[arg(long, default_value = "small,paper")]
     pub configs: String,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
 }
 
 #[derive(Debug, Args)]

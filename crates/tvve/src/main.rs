@@ -3,6 +3,7 @@
 
 mod cli;
 mod commands;
+mod compute;
 mod memory;
 mod png_out;
 mod recording;

@@ -1,19 +1,9 @@
 //! `tvve eval` from the command line: the documented `--json` keys for a baseline, JSON files
 //! merged by `--compare` with an average rank, and input errors that name the option.
 
-use std::process::Command;
+mod common;
 
-fn tvve(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tvve"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::tvve;
 
 #[test]
 fn expert_json_has_the_documented_keys_and_compares() {

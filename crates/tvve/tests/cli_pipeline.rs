@@ -2,19 +2,9 @@
 //! `tiny` config) -> `eval` (JSON) -> `viz` (PNGs and actions), and `--rerun` on both: a Rerun
 //! file with the `rerun` feature, an error that says how to get it without.
 
-use std::process::Command;
+mod common;
 
-fn tvve(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tvve"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::tvve;
 
 #[test]
 fn demos_train_eval_viz() {
@@ -22,19 +12,7 @@ fn demos_train_eval_viz() {
     let _ = std::fs::remove_dir_all(&dir);
     let (data, run, viz) = (dir.join("data"), dir.join("run"), dir.join("viz"));
     let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
-    let (ok, _, err) = tvve(&[
-        "sim",
-        "gen",
-        "--task",
-        "reach_target",
-        "--episodes",
-        "2",
-        "--out",
-        &s(&data),
-        "--size",
-        "64",
-    ]);
-    assert!(ok, "{err}");
+    common::two_demos(&data);
     let (ok, _, err) = tvve(&[
         "train",
         "--config",

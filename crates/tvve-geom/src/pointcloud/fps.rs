@@ -1,6 +1,7 @@
 //! Farthest point sampling (the 2048-point MVEP input; TAVP uses `torch_cluster.fps` with a random
 //! start): greedily add the point farthest from those chosen so far. O(n * m) with one distance
-//! array, no allocation per step.
+//! array, no allocation per step, and each step one vectorised pass (the update of the distances
+//! and the search for the farthest point together).
 
 use crate::SeededRng;
 
@@ -17,24 +18,15 @@ pub fn farthest_point_sampling(xyz: &[[f32; 3]], n: usize, seed: u64) -> Vec<usi
     let mut rng = SeededRng::new(seed);
     let take = n.min(m);
     let mut chosen = Vec::with_capacity(n);
+    // Coordinates as three arrays, so that one distance update is eight points per instruction.
+    let xs: Vec<f32> = xyz.iter().map(|p| p[0]).collect();
+    let ys: Vec<f32> = xyz.iter().map(|p| p[1]).collect();
+    let zs: Vec<f32> = xyz.iter().map(|p| p[2]).collect();
     let mut dist = vec![f32::INFINITY; m];
     let mut current = rng.below(m);
     for _ in 0..take {
         chosen.push(current);
-        let c = xyz[current];
-        let mut best = (f32::NEG_INFINITY, 0usize);
-        for (i, (p, d)) in xyz.iter().zip(dist.iter_mut()).enumerate() {
-            let (dx, dy, dz) = (p[0] - c[0], p[1] - c[1], p[2] - c[2]);
-            let d2 = dx * dx + dy * dy + dz * dz;
-            if d2 < *d {
-                *d = d2;
-            }
-            // Strict `>` keeps the lowest index on ties: deterministic.
-            if *d > best.0 {
-                best = (*d, i);
-            }
-        }
-        current = best.1;
+        current = shrink_and_find_farthest(&xs, &ys, &zs, xyz[current], &mut dist);
     }
     while chosen.len() < n {
         chosen.push(rng.below(m));
@@ -42,9 +34,166 @@ pub fn farthest_point_sampling(xyz: &[[f32; 3]], n: usize, seed: u64) -> Vec<usi
     chosen
 }
 
+/// Lowers each point's squared distance to the chosen set with the new pick `c`, and returns the
+/// index of the largest distance (the lowest index among equals, so picks are deterministic).
+/// With AVX2 this is one pass of eight points per instruction, [`shrink_avx2`]; both paths give
+/// the same picks (same arithmetic, no FMA; a property test holds them to the scalar loop).
+fn shrink_and_find_farthest(
+    xs: &[f32],
+    ys: &[f32],
+    zs: &[f32],
+    c: [f32; 3],
+    dist: &mut [f32],
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, checked just above.
+        return unsafe { shrink_avx2(xs, ys, zs, c, dist) };
+    }
+    shrink_tail(xs, ys, zs, c, dist, 0, (f32::NEG_INFINITY, 0))
+}
+
+/// The scalar update of points `start..` on top of the farthest `(distance, index)` so far:
+/// strict `>` keeps the lowest index among equals. Distances are never NaN (they start at
+/// infinity and only take smaller values), so the maximum is well defined.
+fn shrink_tail(
+    xs: &[f32],
+    ys: &[f32],
+    zs: &[f32],
+    c: [f32; 3],
+    dist: &mut [f32],
+    start: usize,
+    mut far: (f32, usize),
+) -> usize {
+    for i in start..dist.len() {
+        let (dx, dy, dz) = (xs[i] - c[0], ys[i] - c[1], zs[i] - c[2]);
+        let d2 = dx * dx + dy * dy + dz * dz;
+        let v = if d2 < dist[i] { d2 } else { dist[i] };
+        dist[i] = v;
+        if v > far.0 {
+            far = (v, i);
+        }
+    }
+    far.1
+}
+
+/// [`shrink_and_find_farthest`] on AVX2: each of the eight lanes keeps its own maximum and the
+/// block where it was reached, merged at the end (lowest index among equals), then the last
+/// `len % 8` points in scalar. `_mm256_min_ps(d2, d)` is exactly `if d2 < d { d2 } else { d }`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn shrink_avx2(xs: &[f32], ys: &[f32], zs: &[f32], c: [f32; 3], dist: &mut [f32]) -> usize {
+    use std::arch::x86_64::*;
+    const LANES: usize = 8;
+    let m = dist.len();
+    assert!(xs.len() == m && ys.len() == m && zs.len() == m);
+    let body = m / LANES * LANES;
+    let (cx, cy, cz) = (
+        _mm256_set1_ps(c[0]),
+        _mm256_set1_ps(c[1]),
+        _mm256_set1_ps(c[2]),
+    );
+    let mut best = _mm256_set1_ps(f32::NEG_INFINITY);
+    let mut block_of_best = _mm256_setzero_si256();
+    let mut block = _mm256_setzero_si256();
+    let one = _mm256_set1_epi32(1);
+    for i in (0..body).step_by(LANES) {
+        // SAFETY: i + LANES <= body <= m, the length of all four slices (asserted above).
+        let v = unsafe {
+            let dx = _mm256_sub_ps(_mm256_loadu_ps(xs.as_ptr().add(i)), cx);
+            let dy = _mm256_sub_ps(_mm256_loadu_ps(ys.as_ptr().add(i)), cy);
+            let dz = _mm256_sub_ps(_mm256_loadu_ps(zs.as_ptr().add(i)), cz);
+            let d2 = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                _mm256_mul_ps(dz, dz),
+            );
+            let v = _mm256_min_ps(d2, _mm256_loadu_ps(dist.as_ptr().add(i)));
+            _mm256_storeu_ps(dist.as_mut_ptr().add(i), v);
+            v
+        };
+        let farther = _mm256_cmp_ps::<_CMP_GT_OQ>(v, best);
+        best = _mm256_blendv_ps(best, v, farther);
+        block_of_best = _mm256_castps_si256(_mm256_blendv_ps(
+            _mm256_castsi256_ps(block_of_best),
+            _mm256_castsi256_ps(block),
+            farther,
+        ));
+        block = _mm256_add_epi32(block, one);
+    }
+    let mut lane_best = [0f32; LANES];
+    let mut lane_block = [0u32; LANES];
+    // SAFETY: both arrays hold exactly one 256-bit register.
+    unsafe {
+        _mm256_storeu_ps(lane_best.as_mut_ptr(), best);
+        _mm256_storeu_si256(lane_block.as_mut_ptr().cast(), block_of_best);
+    }
+    let mut far = (f32::NEG_INFINITY, 0usize);
+    for j in 0..LANES {
+        let i = lane_block[j] as usize * LANES + j;
+        if lane_best[j] > far.0 || (lane_best[j] == far.0 && i < far.1) {
+            far = (lane_best[j], i);
+        }
+    }
+    shrink_tail(xs, ys, zs, c, dist, body, far)
+}
+
 #[cfg(test)]
 mod tests {
+    use proptest::prelude::*;
+
     use super::*;
+
+    /// The plain scalar loop (the implementation before the vectorised pass).
+    fn scalar_reference(xyz: &[[f32; 3]], n: usize, seed: u64) -> Vec<usize> {
+        let m = xyz.len();
+        if m == 0 || n == 0 {
+            return Vec::new();
+        }
+        let mut rng = SeededRng::new(seed);
+        let mut chosen = Vec::with_capacity(n);
+        let mut dist = vec![f32::INFINITY; m];
+        let mut current = rng.below(m);
+        for _ in 0..n.min(m) {
+            chosen.push(current);
+            let c = xyz[current];
+            let mut best = (f32::NEG_INFINITY, 0usize);
+            for (i, (p, d)) in xyz.iter().zip(dist.iter_mut()).enumerate() {
+                let (dx, dy, dz) = (p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                if d2 < *d {
+                    *d = d2;
+                }
+                if *d > best.0 {
+                    best = (*d, i);
+                }
+            }
+            current = best.1;
+        }
+        while chosen.len() < n {
+            chosen.push(rng.below(m));
+        }
+        chosen
+    }
+
+    proptest! {
+        /// The vectorised pass picks exactly what the scalar loop picks, ties included (points
+        /// on a coarse grid repeat), at every length modulo the lane count.
+        #[test]
+        fn matches_the_scalar_loop(
+            grid in proptest::collection::vec((0u8..6, 0u8..6, 0u8..6), 1..200),
+            n in 1usize..64,
+            seed in 0u64..1000,
+        ) {
+            let pts: Vec<[f32; 3]> = grid
+                .iter()
+                .map(|&(x, y, z)| [x as f32 * 0.1, y as f32 * 0.1, z as f32 * 0.1])
+                .collect();
+            prop_assert_eq!(
+                farthest_point_sampling(&pts, n, seed),
+                scalar_reference(&pts, n, seed)
+            );
+        }
+    }
 
     #[test]
     fn each_pick_is_the_farthest_from_earlier_picks() {

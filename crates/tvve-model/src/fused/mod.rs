@@ -31,8 +31,9 @@ use burn::tensor::{DType, Tensor, TensorData};
 
 /// Ops of this crate that a backend runs as one kernel (with a hand-written backward under
 /// autodiff). The default bodies are the backend's own ops, so a backend without a fused
-/// kernel still computes the same function.
-#[backend_extension(Flex, Autodiff)]
+/// kernel still computes the same function: that is what the `vulkan` feature's cubecl
+/// backend (`Cube`) runs, with the same hand-written backwards under autodiff.
+#[backend_extension(Flex, Autodiff, Cube: cfg(feature = "vulkan"))]
 pub trait FusedOps: Backend {
     /// Softmax along `dim`.
     fn fused_softmax(x: FloatTensor<Self>, dim: usize) -> FloatTensor<Self> {
@@ -184,6 +185,10 @@ fn contiguous_f32(t: FlexTensor) -> Option<(FlexTensor, std::ops::Range<usize>)>
     let (start, end) = t.layout().contiguous_offsets()?;
     Some((t, start..end))
 }
+
+/// burn's cubecl backend (wgpu on Vulkan here) runs the standard-op bodies.
+#[cfg(feature = "vulkan")]
+impl FusedOps for burn::backend::Cube {}
 
 impl FusedOps for Flex {
     fn fused_softmax(x: FlexTensor, dim: usize) -> FlexTensor {

@@ -1,31 +1,5 @@
-//! What the fused CPU kernels share: run-time AVX2 dispatch and reductions written with
-//! independent accumulators so that they vectorise.
-
-/// Runs `$body` compiled for AVX2 + FMA when the CPU has them, portably otherwise (the same
-/// dispatch as `tvve-render`'s; the results of both paths are identical because Rust never
-/// contracts `a * b + c` into an FMA by itself).
-macro_rules! dispatched {
-    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
-        $(#[$meta])*
-        fn $name($($arg: $ty),*) {
-            #[inline(always)]
-            fn portable($($arg: $ty),*) $body
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx2,fma")]
-            fn on_avx2($($arg: $ty),*) {
-                portable($($arg),*)
-            }
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX2 and FMA, checked just above.
-                return unsafe { on_avx2($($arg),*) };
-            }
-            portable($($arg),*)
-        }
-    };
-}
+//! What the fused CPU kernels share: run-time AVX2 dispatch (`tvve_geom`'s) and reductions
+//! written with independent accumulators so that they vectorise.
 
 /// Lanes of the hand-unrolled reductions (one AVX register of f32).
 pub const LANES: usize = 8;
@@ -64,4 +38,4 @@ pub fn sum_of(xs: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
-pub(crate) use dispatched;
+pub(crate) use tvve_geom::avx2_fma_dispatched as dispatched;

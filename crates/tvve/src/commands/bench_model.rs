@@ -6,9 +6,9 @@
 
 use std::time::Instant;
 
+use crate::compute::ComputeDevice;
 use anyhow::{Result, bail};
 use burn::module::Module;
-use burn::tensor::Device;
 use serde_json::{Value, json};
 use tvve_geom::SceneBounds;
 use tvve_model::pipeline::{Language, Observation, StepOptions, Tvve};
@@ -36,7 +36,7 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
         .filter(|s| !s.is_empty())
     {
         let config = ModelConfig::resolve(name)?;
-        let device = Device::flex();
+        let device = args.device.device.device()?;
         device.seed(0);
         let model = Tvve::new(&config, vocab.len(), &device);
         let e = vocab.encode(instruction, config.text.max_tokens);
@@ -107,7 +107,11 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
     }
     let doc = json!({
         "threads": rayon::current_num_threads(),
-        "backend": "burn 0.22.1 flex (CPU)",
+        "backend": match args.device.device {
+            ComputeDevice::Cpu => "burn 0.22.1 flex (CPU)",
+            ComputeDevice::Vulkan => "burn 0.22.1 wgpu (Vulkan)",
+        },
+        "device": args.device.device.name(),
         "configs": results,
         "paper_reference": "0.436 s per step on an A800 GPU (paper)",
     });

@@ -16,19 +16,21 @@ use tvve_train::train::StepTiming;
 /// small enough to take well under a second per product on 2 cores).
 const GEMM_SIDE: usize = 1024;
 
-/// GFLOP/s of the best of `repeats` `GEMM_SIDE`^3 f32 products on the CPU backend.
-pub fn gemm_peak_gflops(repeats: usize) -> f64 {
-    let device = Device::flex();
-    let a: Tensor<2> = Tensor::random([GEMM_SIDE, GEMM_SIDE], Distribution::Default, &device);
-    let b: Tensor<2> = Tensor::random([GEMM_SIDE, GEMM_SIDE], Distribution::Default, &device);
+/// GFLOP/s of the best of `repeats` `GEMM_SIDE`^3 f32 products on `device` (the first
+/// product is a warm-up: on a GPU it compiles the kernel).
+pub fn gemm_peak_gflops(device: &Device, repeats: usize) -> f64 {
+    let a: Tensor<2> = Tensor::random([GEMM_SIDE, GEMM_SIDE], Distribution::Default, device);
+    let b: Tensor<2> = Tensor::random([GEMM_SIDE, GEMM_SIDE], Distribution::Default, device);
     let flops = 2.0 * (GEMM_SIDE as f64).powi(3);
     let mut best = f64::INFINITY;
-    for _ in 0..repeats.max(1) {
+    for round in 0..=repeats.max(1) {
         let t = Instant::now();
         let c = a.clone().matmul(b.clone());
         // Reading one value waits for the product on any backend.
         let _ = c.slice([0..1, 0..1]).into_scalar::<f32>();
-        best = best.min(t.elapsed().as_secs_f64());
+        if round > 0 {
+            best = best.min(t.elapsed().as_secs_f64());
+        }
     }
     flops / best / 1e9
 }

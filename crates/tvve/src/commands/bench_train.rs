@@ -5,7 +5,6 @@
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use burn::tensor::Device;
 use serde_json::json;
 use tvve_data::{TargetAction, TrainingSample};
 use tvve_model::ModelConfig;
@@ -44,9 +43,10 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
         })
         .collect::<Result<Vec<_>>>()?;
     let data = Dataset::from_samples(samples)?;
-    let device = Device::flex().autodiff();
+    let device = args.device.device.device()?.autodiff();
     device.seed(0);
     let model = Tvve::new(&config, data.vocabulary.len(), &device);
+    let gemm_device = device.clone().without_autodiff();
     let run = std::env::temp_dir().join(format!("tvve-bench-train-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&run);
     let options = TrainOptions {
@@ -79,7 +79,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
     );
     // The profile skips the warm-up step, like the step times.
     let profile = args.profile.then(|| {
-        let gemm = bench_profile::gemm_peak_gflops(5);
+        let gemm = bench_profile::gemm_peak_gflops(&gemm_device, 5);
         let parts = bench_profile::median_timing(&parts[1..]);
         let (doc, table) = bench_profile::profile(&config, args.batch, median, parts, gemm);
         eprintln!("\n{table}");
@@ -94,6 +94,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
             "step_s_all": times,
             "samples_per_s": sps,
             "threads": rayon::current_num_threads(),
+            "device": args.device.device.name(),
             "points_per_sample": data.samples[0].cloud.len(),
             "losses": losses,
         });

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
-use burn::tensor::Device;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
@@ -87,6 +86,8 @@ pub struct EvalArgs {
     /// with `--features rerun`; open it with `rerun FILE.rrd`).
     #[arg(long, value_name = "FILE.rrd")]
     pub rerun: Option<PathBuf>,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
@@ -123,13 +124,14 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         let report = run_one(policy.as_mut(), &options, suite, "-")?;
         entries.push((policy.describe(), report));
     }
+    let device = args.device.device.device()?;
     for source in &sources {
         if source.extension().is_some_and(|e| e == "json") {
             entries.extend(read_entries(source)?);
             continue;
         }
         let choice = args.checkpoint.parse()?;
-        let run = TrainedRun::load_checkpoint(source, &Device::flex(), choice)
+        let run = TrainedRun::load_checkpoint(source, &device, choice)
             .with_context(|| format!("loading run {}", source.display()))?;
         eprintln!(
             "run {}: checkpoint {}",

@@ -50,6 +50,8 @@ pub struct QuickstartArgs {
     /// Seed of demos, training and evaluation.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
 }
 
 pub fn run(args: &QuickstartArgs) -> Result<()> {
@@ -99,6 +101,7 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
         // Five validations per stage (a tenth of the run is the default): each costs 2-3 s.
         val_every: (steps / 5).max(1),
         val_max: 24,
+        device: args.device,
     };
     phase(2, "stage 1: fixed views");
     train(&stage("1", args.steps))?;
@@ -124,6 +127,7 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
         noise_mm: None,
         noise_deg: None,
         rerun: None,
+        device: args.device,
     })?;
     // The held-out errors beside the success table: what the policy gets wrong, in mm and deg.
     let rows = tvve_train::validation::last_validations(&run_dir)?;

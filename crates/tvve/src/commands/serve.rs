@@ -41,12 +41,14 @@ pub struct ServeArgs {
     /// with `--features rerun`; open it with `rerun FILE.rrd`).
     #[arg(long, value_name = "FILE.rrd")]
     pub rerun: Option<PathBuf>,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
 }
 
 /// Runs the server until it fails or the process is stopped.
 pub fn run(args: &ServeArgs) -> Result<()> {
     let options = options(args)?;
-    let device = burn::tensor::Device::flex();
+    let device = args.device.device.device()?;
     eprintln!("loading {} ...", args.run.display());
     let observer = match &args.rerun {
         Some(path) => Some(crate::recording::rerun_observer(path, "tvve serve")?),

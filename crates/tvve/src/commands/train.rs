@@ -6,7 +6,6 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
-use burn::tensor::Device;
 use indicatif::{ProgressBar, ProgressStyle};
 use tvve_data::TrainingSample;
 use tvve_model::ModelConfig;
@@ -39,7 +38,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
 
 fn run_supervised(args: &TrainArgs, stage: Stage) -> Result<()> {
     let (config, data, val) = load(args)?;
-    let device = Device::flex().autodiff();
+    let device = args.device.device.device()?.autodiff();
     device.seed(args.seed);
     let mut model = Tvve::new(&config, data.vocabulary.len(), &device);
     if stage == Stage::FineTune && !args.resume {
@@ -188,7 +187,7 @@ fn run_ppo(args: &TrainArgs) -> Result<()> {
         );
     }
     let (config, data, _) = load(args)?;
-    let device = Device::flex().autodiff();
+    let device = args.device.device.device()?.autodiff();
     device.seed(args.seed);
     let model = from_latest(
         &args.out,
