@@ -18,9 +18,23 @@ pub struct DeviceArg {
     pub device: ComputeDevice,
 }
 
+impl DeviceArg {
+    /// The burn device (see [`ComputeDevice::device`]).
+    pub fn burn_device(&self) -> Result<Device> {
+        self.device.device()
+    }
+
+    /// The name `--device` took.
+    pub fn name(&self) -> &'static str {
+        self.device.name()
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ComputeDevice {
+    /// burn's `flex` CPU backend with the fused kernels.
     Cpu,
+    /// burn's wgpu backend on Vulkan (a build with `--features vulkan`).
     Vulkan,
 }
 

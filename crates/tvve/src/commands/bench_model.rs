@@ -36,7 +36,7 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
         .filter(|s| !s.is_empty())
     {
         let config = ModelConfig::resolve(name)?;
-        let device = args.device.device.device()?;
+        let device = args.device.burn_device()?;
         device.seed(0);
         let model = Tvve::new(&config, vocab.len(), &device);
         let e = vocab.encode(instruction, config.text.max_tokens);
@@ -111,7 +111,7 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
             ComputeDevice::Cpu => "burn 0.22.1 flex (CPU)",
             ComputeDevice::Vulkan => "burn 0.22.1 wgpu (Vulkan)",
         },
-        "device": args.device.device.name(),
+        "device": args.device.name(),
         "configs": results,
         "paper_reference": "0.436 s per step on an A800 GPU (paper)",
     });

@@ -43,7 +43,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
         })
         .collect::<Result<Vec<_>>>()?;
     let data = Dataset::from_samples(samples)?;
-    let device = args.device.device.device()?.autodiff();
+    let device = args.device.burn_device()?.autodiff();
     device.seed(0);
     let model = Tvve::new(&config, data.vocabulary.len(), &device);
     let gemm_device = device.clone().without_autodiff();
@@ -94,7 +94,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
             "step_s_all": times,
             "samples_per_s": sps,
             "threads": rayon::current_num_threads(),
-            "device": args.device.device.name(),
+            "device": args.device.name(),
             "points_per_sample": data.samples[0].cloud.len(),
             "losses": losses,
         });

@@ -124,7 +124,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         let report = run_one(policy.as_mut(), &options, suite, "-")?;
         entries.push((policy.describe(), report));
     }
-    let device = args.device.device.device()?;
+    let device = args.device.burn_device()?;
     for source in &sources {
         if source.extension().is_some_and(|e| e == "json") {
             entries.extend(read_entries(source)?);

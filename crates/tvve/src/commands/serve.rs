@@ -48,7 +48,7 @@ pub struct ServeArgs {
 /// Runs the server until it fails or the process is stopped.
 pub fn run(args: &ServeArgs) -> Result<()> {
     let options = options(args)?;
-    let device = args.device.device.device()?;
+    let device = args.device.burn_device()?;
     eprintln!("loading {} ...", args.run.display());
     let observer = match &args.rerun {
         Some(path) => Some(crate::recording::rerun_observer(path, "tvve serve")?),

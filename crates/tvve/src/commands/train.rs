@@ -38,7 +38,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
 
 fn run_supervised(args: &TrainArgs, stage: Stage) -> Result<()> {
     let (config, data, val) = load(args)?;
-    let device = args.device.device.device()?.autodiff();
+    let device = args.device.burn_device()?.autodiff();
     device.seed(args.seed);
     let mut model = Tvve::new(&config, data.vocabulary.len(), &device);
     if stage == Stage::FineTune && !args.resume {
@@ -187,7 +187,7 @@ fn run_ppo(args: &TrainArgs) -> Result<()> {
         );
     }
     let (config, data, _) = load(args)?;
-    let device = args.device.device.device()?.autodiff();
+    let device = args.device.burn_device()?.autodiff();
     device.seed(args.seed);
     let model = from_latest(
         &args.out,
