@@ -6,7 +6,6 @@
 
 use std::time::Instant;
 
-use crate::compute::ComputeDevice;
 use anyhow::{Result, bail};
 use burn::module::Module;
 use serde_json::{Value, json};
@@ -17,6 +16,7 @@ use tvve_model::{ModelConfig, cost::step_macs};
 use tvve_render::scene::tabletop_cloud;
 
 use crate::cli::BenchModelArgs;
+use crate::compute::ComputeDevice;
 
 /// The budget of the `small` preset on 2 cores (DESIGN.md).
 const SMALL_BUDGET_MS: f64 = 50.0;
