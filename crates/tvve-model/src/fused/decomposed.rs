@@ -1,0 +1,88 @@
+//! The fused ops' standard-op bodies: what a backend without a kernel runs (the cubecl backend of
+//! the `vulkan` feature, and `flex` on inputs its kernels do not take), and what the kernels'
+//! tests hold them to.
+
+use burn::backend::Backend;
+use burn::backend::TensorMetadata;
+use burn::backend::ops::ModuleOps;
+use burn::backend::tensor::FloatTensor;
+
+/// [`super::FusedOps::fused_gelu_backward`] from the backend's standard ops.
+pub(super) fn decomposed_gelu_backward<B: Backend>(
+    x: FloatTensor<B>,
+    g: FloatTensor<B>,
+) -> FloatTensor<B> {
+    let cdf = B::float_div_scalar(
+        B::float_add_scalar(
+            B::float_erf(B::float_div_scalar(
+                x.clone(),
+                std::f64::consts::SQRT_2.into(),
+            )),
+            1.0.into(),
+        ),
+        2.0.into(),
+    );
+    let square = B::float_mul(x.clone(), x.clone());
+    let pdf = B::float_mul_scalar(
+        B::float_exp(B::float_mul_scalar(square, (-0.5).into())),
+        (1.0 / (2.0 * std::f64::consts::PI).sqrt()).into(),
+    );
+    B::float_mul(g, B::float_add(cdf, B::float_mul(x, pdf)))
+}
+
+/// [`super::FusedOps::fused_layer_norm_with_stats`] from the backend's standard ops.
+pub(super) fn decomposed_layer_norm<B: Backend>(
+    x: FloatTensor<B>,
+    gamma: FloatTensor<B>,
+    beta: FloatTensor<B>,
+    epsilon: f64,
+) -> (FloatTensor<B>, FloatTensor<B>) {
+    let (rows, d) = rows_of(&x.shape());
+    let x2 = B::float_reshape(x.clone(), [rows, d].into());
+    let mean = B::float_mean_dim(x2.clone(), 1);
+    let centred = B::float_sub(x2, mean.clone());
+    let var = B::float_mean_dim(B::float_mul(centred.clone(), centred), 1);
+    let std = B::float_sqrt(B::float_add_scalar(var, epsilon.into()));
+    let rstd = B::float_recip(std);
+    let stats = B::float_reshape(B::float_cat(vec![mean, rstd], 1), [2 * rows].into());
+    let y = <B as ModuleOps<B>>::layer_norm(x, gamma, Some(beta), epsilon);
+    (y, stats)
+}
+
+/// [`super::FusedOps::fused_layer_norm_backward`] from the backend's standard ops.
+pub(super) fn decomposed_layer_norm_backward<B: Backend>(
+    x: FloatTensor<B>,
+    gamma: FloatTensor<B>,
+    stats: FloatTensor<B>,
+    g: FloatTensor<B>,
+) -> (FloatTensor<B>, FloatTensor<B>, FloatTensor<B>) {
+    let shape = x.shape();
+    let (rows, d) = rows_of(&shape);
+    let x = B::float_reshape(x, [rows, d].into());
+    let g = B::float_reshape(g, [rows, d].into());
+    let stats = B::float_reshape(stats, [rows, 2].into());
+    let mean = B::float_slice(stats.clone(), &[(0..rows).into(), (0..1).into()]);
+    let rstd = B::float_slice(stats, &[(0..rows).into(), (1..2).into()]);
+    let xhat = B::float_mul(B::float_sub(x, mean), rstd.clone());
+    let gamma_row = B::float_reshape(gamma, [1, d].into());
+    let h = B::float_mul(g.clone(), gamma_row);
+    let a = B::float_mean_dim(h.clone(), 1);
+    let b = B::float_mean_dim(B::float_mul(h.clone(), xhat.clone()), 1);
+    let dx = B::float_mul(
+        rstd,
+        B::float_sub(B::float_sub(h, a), B::float_mul(xhat.clone(), b)),
+    );
+    let dgamma = B::float_sum_dim(B::float_mul(g.clone(), xhat), 0);
+    let dbeta = B::float_sum_dim(g, 0);
+    (
+        B::float_reshape(dx, shape),
+        B::float_reshape(dgamma, [d].into()),
+        B::float_reshape(dbeta, [d].into()),
+    )
+}
+
+/// `(rows, d)` of a tensor normalised over its last axis.
+fn rows_of(shape: &burn::tensor::Shape) -> (usize, usize) {
+    let d = shape[shape.num_dims() - 1];
+    (shape.num_elements() / d.max(1), d)
+}
