@@ -1,16 +1,14 @@
 //! Multi-head attention: burn-nn's `MultiHeadAttention` (same parameters, initialisation, draw
-//! order and masking with -1e4, dropout off), with the fused softmax of [`crate::fused`] so that
-//! training does not record the softmax as five ops over every score (issue 15). Records keep
-//! the field names `query`, `key`, `value`, `output`, so checkpoints of either load into it.
+//! order and masking with -1e4, dropout off), with the scaled dot-product part as the one fused
+//! op of [`crate::fused::attention`], so that neither training nor inference splits the heads
+//! into copies or writes the scores more than once (issue 15). Records keep the field names
+//! `query`, `key`, `value`, `output`, so checkpoints of either load into it.
 
 use burn::module::Module;
 use burn::nn::{Initializer, Linear, LinearConfig};
 use burn::tensor::{Bool, Device, Tensor};
 
-use crate::fused::softmax;
-
-/// The score given to masked (query, key) pairs before the softmax (burn-nn's `min_float`).
-const MASKED_SCORE: f32 = -1.0e4;
+use crate::fused::attention;
 
 /// Attention of `heads` heads over width `d`.
 #[derive(Module, Debug)]
@@ -51,26 +49,23 @@ impl Attention {
         pad: Option<Tensor<2, Bool>>,
         mask: Option<Tensor<3, Bool>>,
     ) -> Tensor<3> {
-        let [b, s1, d] = x.dims();
+        let [b, s1, _] = x.dims();
         let s2 = context.dims()[1];
-        let (h, dk) = (self.heads, d / self.heads);
-        let split = |t: Tensor<3>, linear: &Linear, s: usize| {
-            linear.forward(t).reshape([b, s, h, dk]).swap_dims(1, 2)
+        let mask = match (pad, mask) {
+            (None, None) => None,
+            (Some(pad), None) => Some(pad.reshape([b, 1, s2])),
+            (None, Some(mask)) => Some(mask),
+            (Some(pad), Some(mask)) => {
+                Some(mask.bool_or(pad.reshape([b, 1, s2]).expand([b, s1, s2])))
+            }
         };
-        let q = split(x, &self.query, s1);
-        let k = split(context.clone(), &self.key, s2);
-        let v = split(context, &self.value, s2);
-        let mut scores = q.matmul(k.transpose()).div_scalar((dk as f32).sqrt());
-        if let Some(pad) = pad {
-            scores = scores.mask_fill(pad.reshape([b, 1, 1, s2]), MASKED_SCORE);
-        }
-        if let Some(mask) = mask {
-            scores = scores.mask_fill(mask.reshape([b, 1, s1, s2]), MASKED_SCORE);
-        }
-        let attended = softmax(scores, 3)
-            .matmul(v)
-            .swap_dims(1, 2)
-            .reshape([b, s1, d]);
+        let attended = attention(
+            self.query.forward(x),
+            self.key.forward(context.clone()),
+            self.value.forward(context),
+            mask,
+            self.heads,
+        );
         self.output.forward(attended)
     }
 }

@@ -79,9 +79,9 @@ pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 }
 
 /// A boolean tensor of `shape` that is false everywhere (no padding).
-pub fn all_false(shape: [usize; 2], device: &Device) -> Tensor<2, Bool> {
+pub fn all_false<const D: usize>(shape: [usize; D], device: &Device) -> Tensor<D, Bool> {
     Tensor::from_data(
-        burn::tensor::TensorData::new(vec![false; shape[0] * shape[1]], shape),
+        burn::tensor::TensorData::new(vec![false; shape.iter().product()], shape),
         device,
     )
 }

@@ -5,7 +5,9 @@
 use burn::backend::Backend;
 use burn::backend::TensorMetadata;
 use burn::backend::ops::ModuleOps;
-use burn::backend::tensor::FloatTensor;
+use burn::backend::tensor::{BoolTensor, FloatTensor};
+
+use super::{FusedOps, MASKED_SCORE};
 
 /// [`super::FusedOps::fused_gelu_backward`] from the backend's standard ops.
 pub(super) fn decomposed_gelu_backward<B: Backend>(
@@ -85,4 +87,73 @@ pub(super) fn decomposed_layer_norm_backward<B: Backend>(
 fn rows_of(shape: &burn::tensor::Shape) -> (usize, usize) {
     let d = shape[shape.num_dims() - 1];
     (shape.num_elements() / d.max(1), d)
+}
+
+/// `[batch, s, heads * dk]` -> `[batch, heads, s, dk]`.
+fn split_heads<B: Backend>(x: FloatTensor<B>, heads: usize) -> FloatTensor<B> {
+    let [b, s, d] = x.shape().dims();
+    B::float_swap_dims(B::float_reshape(x, [b, s, heads, d / heads].into()), 1, 2)
+}
+
+/// `[batch, heads, s, dk]` -> `[batch, s, heads * dk]`.
+fn merge_heads<B: Backend>(x: FloatTensor<B>) -> FloatTensor<B> {
+    let [b, h, s, dk] = x.shape().dims();
+    B::float_reshape(B::float_swap_dims(x, 1, 2), [b, s, h * dk].into())
+}
+
+/// A `[batch, 1 or s1, s2]` mask broadcast to the scores' `[batch, heads, s1, s2]`.
+fn expand_mask<B: Backend>(mask: BoolTensor<B>, scores: &FloatTensor<B>) -> BoolTensor<B> {
+    let shape = scores.shape();
+    let [b, rows, s2] = mask.shape().dims();
+    B::bool_expand(B::bool_reshape(mask, [b, 1, rows, s2].into()), shape)
+}
+
+/// [`FusedOps::fused_attention_with_probs`] from the backend's standard ops (burn-nn's
+/// `MultiHeadAttention` without its projections).
+pub(super) fn decomposed_attention<B: FusedOps>(
+    q: FloatTensor<B>,
+    k: FloatTensor<B>,
+    v: FloatTensor<B>,
+    mask: BoolTensor<B>,
+    heads: usize,
+) -> (FloatTensor<B>, FloatTensor<B>) {
+    let dk = q.shape()[2] / heads;
+    let (q, k, v) = (
+        split_heads::<B>(q, heads),
+        split_heads::<B>(k, heads),
+        split_heads::<B>(v, heads),
+    );
+    let scores = B::float_mul_scalar(
+        B::float_matmul(q, B::float_swap_dims(k, 2, 3)),
+        (1.0 / (dk as f64).sqrt()).into(),
+    );
+    let mask = expand_mask::<B>(mask, &scores);
+    let scores = B::float_mask_fill(scores, mask, f64::from(MASKED_SCORE).into());
+    let p = B::fused_softmax(scores, 3);
+    (merge_heads::<B>(B::float_matmul(p.clone(), v)), p)
+}
+
+/// [`FusedOps::fused_attention_backward`] from the backend's standard ops.
+pub(super) fn decomposed_attention_backward<B: FusedOps>(
+    [q, k, v]: [FloatTensor<B>; 3],
+    p: FloatTensor<B>,
+    mask: BoolTensor<B>,
+    g: FloatTensor<B>,
+    heads: usize,
+) -> (FloatTensor<B>, FloatTensor<B>, FloatTensor<B>) {
+    let dk = q.shape()[2] / heads;
+    let split = |x| split_heads::<B>(x, heads);
+    let (q, k, v, g) = (split(q), split(k), split(v), split(g));
+    let dv = B::float_matmul(B::float_swap_dims(p.clone(), 2, 3), g.clone());
+    let dp = B::float_matmul(g, B::float_swap_dims(v, 2, 3));
+    let ds = B::fused_softmax_backward(p, dp, 3);
+    let ds = B::float_mask_fill(ds.clone(), expand_mask::<B>(mask, &ds), 0.0.into());
+    let ds = B::float_mul_scalar(ds, (1.0 / (dk as f64).sqrt()).into());
+    let dq = B::float_matmul(ds.clone(), k);
+    let dkey = B::float_matmul(B::float_swap_dims(ds, 2, 3), q);
+    (
+        merge_heads::<B>(dq),
+        merge_heads::<B>(dkey),
+        merge_heads::<B>(dv),
+    )
 }

@@ -5,10 +5,12 @@
 use burn::backend::flex::FlexTensor;
 use burn::backend::ops::{ActivationOps, FloatTensorOps};
 use burn::backend::{Flex, TensorMetadata};
-use burn::tensor::{DType, TensorData};
+use burn::tensor::{BoolStore, DType, TensorData};
 
+use super::attention_cpu::{self, AttentionDims, Mask};
 use super::decomposed::{
-    decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
+    decomposed_attention, decomposed_attention_backward, decomposed_gelu_backward,
+    decomposed_layer_norm, decomposed_layer_norm_backward,
 };
 use super::{FusedOps, gelu_cpu, layer_norm_cpu, softmax_cpu};
 
@@ -27,7 +29,162 @@ pub(super) fn contiguous_f32(t: FlexTensor) -> Option<(FlexTensor, std::ops::Ran
     Some((t, start..end))
 }
 
+/// A contiguous copy-free byte view of a one-byte boolean tensor.
+fn contiguous_flags(t: FlexTensor) -> Option<(FlexTensor, std::ops::Range<usize>)> {
+    if !matches!(t.dtype(), DType::Bool(BoolStore::Native | BoolStore::U8)) {
+        return None;
+    }
+    let t = t.to_contiguous();
+    let (start, end) = t.layout().contiguous_offsets()?;
+    Some((t, start..end))
+}
+
+/// The kernel's view of an attention call, when the kernel takes it: f32 `[batch, s, d]`
+/// operands with `d` a multiple of `heads`, no empty axis, and a one-byte mask of
+/// `[batch, 1 or s1, s2]`.
+struct AttentionCall {
+    dims: AttentionDims,
+    q: (FlexTensor, std::ops::Range<usize>),
+    k: (FlexTensor, std::ops::Range<usize>),
+    v: (FlexTensor, std::ops::Range<usize>),
+    mask: Option<((FlexTensor, std::ops::Range<usize>), usize)>,
+}
+
+impl AttentionCall {
+    fn new(
+        q: &FlexTensor,
+        k: &FlexTensor,
+        v: &FlexTensor,
+        mask: &FlexTensor,
+        heads: usize,
+    ) -> Option<Self> {
+        let (qs, ks) = (q.shape(), k.shape());
+        if qs.num_dims() != 3 || ks.num_dims() != 3 || v.shape() != ks {
+            return None;
+        }
+        let ([batch, s1, d], [kb, s2, kd]) = (qs.dims(), ks.dims());
+        if kb != batch || kd != d || heads == 0 || !d.is_multiple_of(heads) {
+            return None;
+        }
+        if batch * s1 * s2 * d == 0 {
+            return None;
+        }
+        let [mb, rows, ms2] = mask.shape().dims();
+        if mb != batch || ms2 != s2 || !(rows == 1 || rows == s1) {
+            return None;
+        }
+        let (flags, range) = contiguous_flags(mask.clone())?;
+        // A mask that ignores nothing (the view-local blocks) skips the per-score test.
+        let any = flags.storage::<u8>()[range.clone()].iter().any(|&f| f != 0);
+        let mask = any.then_some(((flags, range), rows));
+        Some(AttentionCall {
+            dims: AttentionDims {
+                batch,
+                s1,
+                s2,
+                heads,
+                dk: d / heads,
+            },
+            q: contiguous_f32(q.clone())?,
+            k: contiguous_f32(k.clone())?,
+            v: contiguous_f32(v.clone())?,
+            mask,
+        })
+    }
+
+    fn operands(&self) -> (&[f32], &[f32], &[f32]) {
+        fn view((t, r): &(FlexTensor, std::ops::Range<usize>)) -> &[f32] {
+            &t.storage::<f32>()[r.clone()]
+        }
+        (view(&self.q), view(&self.k), view(&self.v))
+    }
+
+    fn mask(&self) -> Option<Mask<'_>> {
+        self.mask.as_ref().map(|((t, r), rows)| Mask {
+            masked: &t.storage::<u8>()[r.clone()],
+            rows: *rows,
+        })
+    }
+
+    /// Output and (with `keep_probs`) probabilities as tensors.
+    fn forward(&self, keep_probs: bool) -> (FlexTensor, Option<FlexTensor>) {
+        let (q, k, v) = self.operands();
+        let (out, probs) = attention_cpu::forward(self.dims, q, k, v, self.mask(), keep_probs);
+        let AttentionDims {
+            batch,
+            s1,
+            s2,
+            heads,
+            dk,
+        } = self.dims;
+        (
+            FlexTensor::from_data(TensorData::new(out, [batch, s1, heads * dk])),
+            probs.map(|p| FlexTensor::from_data(TensorData::new(p, [batch, heads, s1, s2]))),
+        )
+    }
+}
+
 impl FusedOps for Flex {
+    fn fused_attention(
+        q: FlexTensor,
+        k: FlexTensor,
+        v: FlexTensor,
+        mask: FlexTensor,
+        heads: usize,
+    ) -> FlexTensor {
+        match AttentionCall::new(&q, &k, &v, &mask, heads) {
+            Some(call) => call.forward(false).0,
+            None => decomposed_attention::<Self>(q, k, v, mask, heads).0,
+        }
+    }
+
+    fn fused_attention_with_probs(
+        q: FlexTensor,
+        k: FlexTensor,
+        v: FlexTensor,
+        mask: FlexTensor,
+        heads: usize,
+    ) -> (FlexTensor, FlexTensor) {
+        match AttentionCall::new(&q, &k, &v, &mask, heads) {
+            Some(call) => match call.forward(true) {
+                (out, Some(probs)) => (out, probs),
+                (_, None) => unreachable!("the kernel keeps the probabilities when asked"),
+            },
+            None => decomposed_attention::<Self>(q, k, v, mask, heads),
+        }
+    }
+
+    fn fused_attention_backward(
+        q: FlexTensor,
+        k: FlexTensor,
+        v: FlexTensor,
+        p: FlexTensor,
+        mask: FlexTensor,
+        g: FlexTensor,
+        heads: usize,
+    ) -> (FlexTensor, FlexTensor, FlexTensor) {
+        let call = AttentionCall::new(&q, &k, &v, &mask, heads);
+        let shapes_match = g.shape() == q.shape();
+        match (call, contiguous_f32(p.clone()), contiguous_f32(g.clone())) {
+            (Some(call), Some((p, rp)), Some((g, rg))) if shapes_match => {
+                let (dq, dk, dv) = attention_cpu::backward(
+                    call.dims,
+                    call.operands(),
+                    &p.storage::<f32>()[rp],
+                    call.mask(),
+                    &g.storage::<f32>()[rg],
+                );
+                let tensor = |x, shape| FlexTensor::from_data(TensorData::new(x, shape));
+                (
+                    tensor(dq, q.shape()),
+                    tensor(dk, k.shape()),
+                    tensor(dv, v.shape()),
+                )
+            }
+            _ => decomposed_attention_backward::<Self>([q, k, v], p, mask, g, heads),
+        }
+    }
+
     fn fused_softmax(x: FlexTensor, dim: usize) -> FlexTensor {
         let shape = x.shape();
         let Some((x, range)) = contiguous_f32(x.clone()) else {

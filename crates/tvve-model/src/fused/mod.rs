@@ -17,6 +17,7 @@
 //! it: `flex` (the kernels), `autodiff` (the backward nodes), `decomposed` (the standard-op
 //! bodies other backends run).
 
+mod attention_cpu;
 mod autodiff;
 mod decomposed;
 mod flex;
@@ -26,11 +27,15 @@ mod simd;
 mod softmax_cpu;
 
 use burn::backend::ops::{ActivationOps, ModuleOps};
-use burn::backend::tensor::FloatTensor;
+use burn::backend::tensor::{BoolTensor, FloatTensor};
 use burn::backend::{Backend, Dispatch, backend_extension};
-use burn::tensor::Tensor;
+use burn::tensor::{Bool, Tensor};
 
-use decomposed::{decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward};
+pub use attention_cpu::MASKED_SCORE;
+use decomposed::{
+    decomposed_attention, decomposed_attention_backward, decomposed_gelu_backward,
+    decomposed_layer_norm, decomposed_layer_norm_backward,
+};
 
 /// Ops of this crate that a backend runs as one kernel (with a hand-written backward under
 /// autodiff). The default bodies are the backend's own ops, so a backend without a fused
@@ -95,6 +100,48 @@ pub trait FusedOps: Backend {
     fn fused_gelu_backward(x: FloatTensor<Self>, g: FloatTensor<Self>) -> FloatTensor<Self> {
         decomposed_gelu_backward::<Self>(x, g)
     }
+
+    /// Scaled dot-product attention of `heads` heads: queries `q: [batch, s1, d]` over keys and
+    /// values `k, v: [batch, s2, d]`, each `d = heads * dk` wide with head `h` in columns
+    /// `h dk .. (h + 1) dk` (a linear projection's output, unsplit). `mask: [batch, 1 or s1,
+    /// s2]`, true = the pair is ignored (its score set to [`MASKED_SCORE`]); always given,
+    /// because burn's extension macro passes only float tensors through an `Option`. Returns
+    /// `softmax(q k^T / sqrt(dk)) v` with the heads merged back, `[batch, s1, d]`.
+    fn fused_attention(
+        q: FloatTensor<Self>,
+        k: FloatTensor<Self>,
+        v: FloatTensor<Self>,
+        mask: BoolTensor<Self>,
+        heads: usize,
+    ) -> FloatTensor<Self> {
+        decomposed_attention::<Self>(q, k, v, mask, heads).0
+    }
+
+    /// [`FusedOps::fused_attention`] for training: the output and the probabilities
+    /// `[batch, heads, s1, s2]`, which the backward needs.
+    fn fused_attention_with_probs(
+        q: FloatTensor<Self>,
+        k: FloatTensor<Self>,
+        v: FloatTensor<Self>,
+        mask: BoolTensor<Self>,
+        heads: usize,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>) {
+        decomposed_attention::<Self>(q, k, v, mask, heads)
+    }
+
+    /// The gradients `(dq, dk, dv)` of an attention from its inputs, the forward's
+    /// probabilities `p` and the output gradient `g`.
+    fn fused_attention_backward(
+        q: FloatTensor<Self>,
+        k: FloatTensor<Self>,
+        v: FloatTensor<Self>,
+        p: FloatTensor<Self>,
+        mask: BoolTensor<Self>,
+        g: FloatTensor<Self>,
+        heads: usize,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>) {
+        decomposed_attention_backward::<Self>([q, k, v], p, mask, g, heads)
+    }
 }
 
 /// burn's cubecl backend (wgpu on Vulkan here) runs the standard-op bodies.
@@ -155,6 +202,28 @@ impl LayerNorm {
         };
         layer_norm(x, gamma, beta, self.epsilon)
     }
+}
+
+/// Scaled dot-product attention of `heads` heads over unsplit projections (see
+/// [`FusedOps::fused_attention`]), as one op: `q: [batch, s1, d]`, `k, v: [batch, s2, d]`,
+/// `mask: [batch, 1 or s1, s2]` (true = ignored; none = no key is ignored).
+pub fn attention(
+    q: Tensor<3>,
+    k: Tensor<3>,
+    v: Tensor<3>,
+    mask: Option<Tensor<3, Bool>>,
+    heads: usize,
+) -> Tensor<3> {
+    let [b, _, _] = q.dims();
+    let s2 = k.dims()[1];
+    let mask = mask.unwrap_or_else(|| crate::layers::all_false([b, 1, s2], &q.device()));
+    Tensor::from_dispatch(<Dispatch as FusedOps>::fused_attention(
+        q.into_dispatch(),
+        k.into_dispatch(),
+        v.into_dispatch(),
+        mask.into_dispatch(),
+        heads,
+    ))
 }
 
 /// `softmax(x)` along `dim`, as one op (see the module comment).

@@ -125,6 +125,42 @@ dispatched! {
     }
 }
 
+dispatched! {
+    /// Softmax of each contiguous row of `len` values, in place (the attention kernel's scores).
+    pub(super) fn rows_in_place(s: &mut [f32], len: usize) {
+        for row in s.chunks_exact_mut(len) {
+            let m = max_of(row);
+            for v in row.iter_mut() {
+                *v = exp_f32(*v - m);
+            }
+            let inv = 1.0 / sum_of(row);
+            for v in row.iter_mut() {
+                *v *= inv;
+            }
+        }
+    }
+}
+
+dispatched! {
+    /// `g <- y (g - sum(g y))` for each contiguous row of `len` values, in place in `g`.
+    pub(super) fn rows_backward_in_place(y: &[f32], g: &mut [f32], len: usize) {
+        for (yr, gr) in y.chunks_exact(len).zip(g.chunks_exact_mut(len)) {
+            let mut acc = [0.0f32; LANES];
+            let (yc, gc) = (yr.chunks_exact(LANES), gr.chunks_exact(LANES));
+            let tail: f32 = yc.remainder().iter().zip(gc.remainder()).map(|(a, b)| a * b).sum();
+            for (a, b) in yc.zip(gc) {
+                for j in 0..LANES {
+                    acc[j] += a[j] * b[j];
+                }
+            }
+            let dot = acc.iter().sum::<f32>() + tail;
+            for (o, &a) in gr.iter_mut().zip(yr) {
+                *o = a * (*o - dot);
+            }
+        }
+    }
+}
+
 /// Whole softmax groups per rayon task.
 fn groups_per_task(group: usize) -> usize {
     (TASK_ELEMS / group.max(1)).max(1)

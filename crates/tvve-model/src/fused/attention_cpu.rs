@@ -1,0 +1,521 @@
+//! The CPU kernel behind [`super::attention`] on the `flex` backend: scaled dot-product
+//! attention over heads, one rayon task per (sample, head), each running its products as
+//! single-threaded `gemm` calls on strided views of the `[batch, tokens, heads * dk]`
+//! projections. The decomposed form (issue 15's profile) copied each projection into
+//! `[batch, heads, tokens, dk]` and back (`swap_dims`), wrote the `[batch, heads, s1, s2]`
+//! scores three more times (the scale, the mask, the softmax), and paid burn-flex's zeroing
+//! and re-aligning copy of every product's output. Here a head's scores are written once by
+//! its product, masked and normalised in place, and read by the next product.
+//!
+//! Training keeps the probabilities `P` for the backward, which is the closed form per head
+//! (`S = scale Q K^T`, `P = softmax(S)`, `O = P V`):
+//! `dV = P^T dO`, `dP = dO V^T`, `dS = P (dP - rowsum(dP P))` (zero where masked),
+//! `dQ = scale dS K`, `dK = scale dS^T Q`.
+
+use rayon::prelude::*;
+
+use super::softmax_cpu::{rows_backward_in_place, rows_in_place};
+
+/// The score given to masked (query, key) pairs before the softmax (burn-nn's `min_float`).
+pub const MASKED_SCORE: f32 = -1.0e4;
+
+/// The sizes of one attention call: `q: [batch, s1, heads * dk]`, `k, v: [batch, s2, heads * dk]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AttentionDims {
+    /// Samples.
+    pub batch: usize,
+    /// Query tokens.
+    pub s1: usize,
+    /// Key (and value) tokens.
+    pub s2: usize,
+    /// Heads.
+    pub heads: usize,
+    /// Width of one head.
+    pub dk: usize,
+}
+
+impl AttentionDims {
+    fn d(&self) -> usize {
+        self.heads * self.dk
+    }
+
+    fn scale(&self) -> f32 {
+        1.0 / (self.dk as f32).sqrt()
+    }
+
+    /// Elements of one head's score matrix.
+    fn scores(&self) -> usize {
+        self.s1 * self.s2
+    }
+
+    /// Rows of query `i` masks in a mask of `rows` rows per sample (1: a key padding mask
+    /// shared by every query, or `s1`).
+    fn mask_row(&self, b: usize, i: usize, rows: usize) -> usize {
+        (b * rows + if rows == 1 { 0 } else { i }) * self.s2
+    }
+}
+
+/// Which (query, key) pairs to ignore: `[batch, rows, s2]` bytes, non-zero = masked, with
+/// `rows` 1 (the same keys for every query) or `s1`.
+#[derive(Debug, Clone, Copy)]
+pub struct Mask<'a> {
+    /// The flags.
+    pub masked: &'a [u8],
+    /// 1 or `s1`.
+    pub rows: usize,
+}
+
+/// A pointer that rayon tasks share, each writing its own disjoint block of the buffer.
+#[derive(Clone, Copy)]
+struct SharedOut(*mut f32);
+// SAFETY: every task writes a block no other task touches (its head's columns of its sample's
+// rows, or its own score matrix), and the buffer outlives the parallel loop.
+unsafe impl Send for SharedOut {}
+unsafe impl Sync for SharedOut {}
+
+impl SharedOut {
+    /// The pointer (a method, so that closures capture the `Sync` wrapper, not its field).
+    fn at(self, offset: usize) -> *mut f32 {
+        self.0.wrapping_add(offset)
+    }
+}
+
+/// A strided matrix operand: element `(r, c)` is at `ptr + r * rs + c * cs`.
+#[derive(Clone, Copy)]
+struct Strided {
+    ptr: *const f32,
+    rs: isize,
+    cs: isize,
+}
+
+/// `dst[m x n] (row stride dst_rs) = scale * a[m x k] b[k x n]`, single-threaded.
+///
+/// # Safety
+/// The operands and destination must be valid for the given sizes and strides.
+unsafe fn product(
+    (m, n, k): (usize, usize, usize),
+    dst: *mut f32,
+    dst_rs: usize,
+    a: Strided,
+    b: Strided,
+    scale: f32,
+) {
+    // SAFETY: forwarded from the caller; `read_dst` is false, so `dst` may be uninitialised.
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            dst,
+            1,
+            dst_rs as isize,
+            false,
+            a.ptr,
+            a.cs,
+            a.rs,
+            b.ptr,
+            b.cs,
+            b.rs,
+            0.0,
+            scale,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
+        );
+    }
+}
+
+/// A `len`-element buffer that the caller fills completely before reading it.
+fn uninit(len: usize) -> Vec<f32> {
+    Vec::with_capacity(len)
+}
+
+/// Marks an [`uninit`] buffer as filled.
+///
+/// # Safety
+/// Every one of its `len` elements must have been written.
+unsafe fn filled(mut v: Vec<f32>, len: usize) -> Vec<f32> {
+    // SAFETY: the capacity is `len` and the caller wrote every element.
+    unsafe { v.set_len(len) };
+    v
+}
+
+/// One head's probabilities `P = softmax(scale Q K^T)` with masked pairs at [`MASKED_SCORE`],
+/// written to `p` (`s1 * s2` elements, may be uninitialised).
+///
+/// # Safety
+/// `q`, `k` are `[batch, s, d]` buffers of `dims`; `p` is valid for `s1 * s2` writes.
+unsafe fn head_probs(
+    dims: &AttentionDims,
+    (b, h): (usize, usize),
+    q: &[f32],
+    k: &[f32],
+    mask: Option<Mask>,
+    p: *mut f32,
+) {
+    let (d, dk, s1, s2) = (dims.d() as isize, dims.dk, dims.s1, dims.s2);
+    let qh = Strided {
+        ptr: q[b * s1 * dims.d() + h * dk..].as_ptr(),
+        rs: d,
+        cs: 1,
+    };
+    let kt = Strided {
+        ptr: k[b * s2 * dims.d() + h * dk..].as_ptr(),
+        rs: 1,
+        cs: d,
+    };
+    // SAFETY: the operands lie inside `q` and `k` (checked by the callers' length asserts); `p`
+    // has `s1 * s2` elements, all written by the product before the slice is made.
+    let scores = unsafe {
+        product((s1, s2, dk), p, s2, qh, kt, dims.scale());
+        std::slice::from_raw_parts_mut(p, dims.scores())
+    };
+    if let Some(mask) = mask {
+        for (i, row) in scores.chunks_exact_mut(s2).enumerate() {
+            let flags = &mask.masked[dims.mask_row(b, i, mask.rows)..][..s2];
+            for (s, &f) in row.iter_mut().zip(flags) {
+                if f != 0 {
+                    *s = MASKED_SCORE;
+                }
+            }
+        }
+    }
+    rows_in_place(scores, s2);
+}
+
+fn check_inputs(dims: &AttentionDims, q: &[f32], k: &[f32], v: &[f32], mask: Option<Mask>) {
+    let d = dims.d();
+    assert_eq!(q.len(), dims.batch * dims.s1 * d, "attention: query size");
+    assert_eq!(k.len(), dims.batch * dims.s2 * d, "attention: key size");
+    assert_eq!(v.len(), k.len(), "attention: value size");
+    if let Some(m) = mask {
+        assert!(m.rows == 1 || m.rows == dims.s1, "attention: mask rows");
+        assert_eq!(
+            m.masked.len(),
+            dims.batch * m.rows * dims.s2,
+            "attention: mask size"
+        );
+    }
+}
+
+/// The attention output `[batch, s1, heads * dk]`, and with `keep_probs` the probabilities
+/// `[batch, heads, s1, s2]` that [`backward`] needs.
+pub fn forward(
+    dims: AttentionDims,
+    q: &[f32],
+    k: &[f32],
+    v: &[f32],
+    mask: Option<Mask>,
+    keep_probs: bool,
+) -> (Vec<f32>, Option<Vec<f32>>) {
+    check_inputs(&dims, q, k, v, mask);
+    let (d, dk, s1, s2) = (dims.d(), dims.dk, dims.s1, dims.s2);
+    let out_len = dims.batch * s1 * d;
+    let mut out = uninit(out_len);
+    let out_ptr = SharedOut(out.as_mut_ptr());
+    let probs_len = dims.batch * dims.heads * dims.scores();
+    let mut probs = uninit(if keep_probs { probs_len } else { 0 });
+    let probs_ptr = SharedOut(probs.as_mut_ptr());
+    let task = |t: usize, scratch: &mut Vec<f32>| {
+        let (b, h) = (t / dims.heads, t % dims.heads);
+        let p = if keep_probs {
+            // SAFETY: task `t` owns the `t`-th score block of `probs`.
+            probs_ptr.at(t * dims.scores())
+        } else {
+            scratch.reserve(dims.scores());
+            scratch.as_mut_ptr()
+        };
+        // SAFETY: `p` is valid for one score block; the inputs were size-checked above.
+        unsafe { head_probs(&dims, (b, h), q, k, mask, p) };
+        let vh = Strided {
+            ptr: v[b * s2 * d + h * dk..].as_ptr(),
+            rs: d as isize,
+            cs: 1,
+        };
+        let ph = Strided {
+            ptr: p,
+            rs: s2 as isize,
+            cs: 1,
+        };
+        // SAFETY: task `t` writes only head `h`'s columns of sample `b`'s rows of `out`.
+        unsafe {
+            let dst = out_ptr.at(b * s1 * d + h * dk);
+            product((s1, dk, s2), dst, d, ph, vh, 1.0);
+        }
+    };
+    (0..dims.batch * dims.heads)
+        .into_par_iter()
+        .for_each_init(Vec::new, |scratch, t| task(t, scratch));
+    // SAFETY: the tasks covered every (sample, head): all of `out`, and all of `probs` if kept.
+    let out = unsafe { filled(out, out_len) };
+    let probs = keep_probs.then(|| unsafe { filled(probs, probs_len) });
+    (out, probs)
+}
+
+/// The gradients `(dq, dk, dv)` of [`forward`] from its inputs, its probabilities `p` and the
+/// output gradient `g` (`[batch, s1, heads * dk]`).
+pub fn backward(
+    dims: AttentionDims,
+    (q, k, v): (&[f32], &[f32], &[f32]),
+    p: &[f32],
+    mask: Option<Mask>,
+    g: &[f32],
+) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+    check_inputs(&dims, q, k, v, mask);
+    assert_eq!(g.len(), q.len(), "attention backward: gradient size");
+    assert_eq!(
+        p.len(),
+        dims.batch * dims.heads * dims.scores(),
+        "attention backward: probabilities size"
+    );
+    let (d, dk, s1, s2) = (dims.d(), dims.dk, dims.s1, dims.s2);
+    let (mut dq, mut dkey, mut dv) = (uninit(q.len()), uninit(k.len()), uninit(v.len()));
+    let ptrs = (
+        SharedOut(dq.as_mut_ptr()),
+        SharedOut(dkey.as_mut_ptr()),
+        SharedOut(dv.as_mut_ptr()),
+    );
+    let task = |t: usize, ds: &mut Vec<f32>| {
+        let (b, h) = (t / dims.heads, t % dims.heads);
+        let (dq_ptr, dk_ptr, dv_ptr) = ptrs;
+        let ph = &p[t * dims.scores()..][..dims.scores()];
+        let at = |x: &[f32], s: usize, rs: isize, cs: isize| Strided {
+            ptr: x[b * s * d + h * dk..].as_ptr(),
+            rs,
+            cs,
+        };
+        let d_rs = d as isize;
+        let pt = Strided {
+            ptr: ph.as_ptr(),
+            rs: 1,
+            cs: s2 as isize,
+        };
+        ds.reserve(dims.scores());
+        // SAFETY: each destination block is head `h`'s columns of sample `b`'s rows, written
+        // by this task only; `ds` holds one score block, filled by its product before use.
+        unsafe {
+            product(
+                (s2, dk, s1),
+                dv_ptr.at(b * s2 * d + h * dk),
+                d,
+                pt,
+                at(g, s1, d_rs, 1),
+                1.0,
+            );
+            product(
+                (s1, s2, dk),
+                ds.as_mut_ptr(),
+                s2,
+                at(g, s1, d_rs, 1),
+                at(v, s2, 1, d_rs),
+                1.0,
+            );
+            let dscores = std::slice::from_raw_parts_mut(ds.as_mut_ptr(), dims.scores());
+            rows_backward_in_place(ph, dscores, s2);
+            if let Some(mask) = mask {
+                for (i, row) in dscores.chunks_exact_mut(s2).enumerate() {
+                    let flags = &mask.masked[dims.mask_row(b, i, mask.rows)..][..s2];
+                    for (x, &f) in row.iter_mut().zip(flags) {
+                        if f != 0 {
+                            *x = 0.0;
+                        }
+                    }
+                }
+            }
+            let dsh = Strided {
+                ptr: dscores.as_ptr(),
+                rs: s2 as isize,
+                cs: 1,
+            };
+            let dst = Strided {
+                ptr: dscores.as_ptr(),
+                rs: 1,
+                cs: s2 as isize,
+            };
+            product(
+                (s1, dk, s2),
+                dq_ptr.at(b * s1 * d + h * dk),
+                d,
+                dsh,
+                at(k, s2, d_rs, 1),
+                dims.scale(),
+            );
+            product(
+                (s2, dk, s1),
+                dk_ptr.at(b * s2 * d + h * dk),
+                d,
+                dst,
+                at(q, s1, d_rs, 1),
+                dims.scale(),
+            );
+        }
+    };
+    (0..dims.batch * dims.heads)
+        .into_par_iter()
+        .for_each_init(Vec::new, |ds, t| task(t, ds));
+    // SAFETY: the tasks covered every (sample, head), so every element of each gradient.
+    unsafe {
+        (
+            filled(dq, q.len()),
+            filled(dkey, k.len()),
+            filled(dv, v.len()),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use burn::backend::Flex;
+    use burn::backend::flex::FlexTensor;
+    use burn::tensor::{Bool, Device, Distribution, Tensor, TensorData, activation};
+
+    use super::super::decomposed::{decomposed_attention, decomposed_attention_backward};
+    use super::super::{FusedOps, attention};
+    use super::MASKED_SCORE;
+    use crate::layers::to_vec;
+
+    /// burn-nn's attention on split heads with burn's own ops and autodiff: what the fused op
+    /// replaced, and the reference it is held to.
+    fn reference(
+        q: Tensor<3>,
+        k: Tensor<3>,
+        v: Tensor<3>,
+        mask: Option<Tensor<3, Bool>>,
+        heads: usize,
+    ) -> Tensor<3> {
+        let [b, s1, d] = q.dims();
+        let s2 = k.dims()[1];
+        let dk = d / heads;
+        let split = |t: Tensor<3>, s| t.reshape([b, s, heads, dk]).swap_dims(1, 2);
+        let mut scores = split(q, s1)
+            .matmul(split(k, s2).transpose())
+            .div_scalar((dk as f32).sqrt());
+        if let Some(mask) = mask {
+            let rows = mask.dims()[1];
+            scores = scores.mask_fill(
+                mask.reshape([b, 1, rows, s2]).expand([b, heads, s1, s2]),
+                MASKED_SCORE,
+            );
+        }
+        activation::softmax(scores, 3)
+            .matmul(split(v, s2))
+            .swap_dims(1, 2)
+            .reshape([b, s1, d])
+    }
+
+    fn close(a: &[f32], b: &[f32], tol: f32, what: &str) {
+        assert_eq!(a.len(), b.len(), "{what}: sizes");
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!((x - y).abs() <= tol, "{what}[{i}]: {x} vs {y}");
+        }
+    }
+
+    /// Masks of each kind the model passes: none, key padding `[b, 1, s2]`, and per pair
+    /// `[b, s1, s2]` with one query that may see no key at all.
+    fn masks(b: usize, s1: usize, s2: usize, device: &Device) -> Vec<Option<Tensor<3, Bool>>> {
+        let pad: Vec<bool> = (0..b * s2).map(|i| i % s2 >= s2 - 2 + i / s2).collect();
+        let pairs: Vec<bool> = (0..b * s1 * s2)
+            .map(|i| {
+                let (row, col) = ((i / s2) % s1, i % s2);
+                row == 1 || col > row + 1
+            })
+            .collect();
+        vec![
+            None,
+            Some(Tensor::from_data(TensorData::new(pad, [b, 1, s2]), device)),
+            Some(Tensor::from_data(
+                TensorData::new(pairs, [b, s1, s2]),
+                device,
+            )),
+        ]
+    }
+
+    /// Output and the three input gradients agree with the decomposed form, for every mask.
+    #[test]
+    fn fused_attention_matches_the_decomposed_form_and_its_gradients() {
+        let device = Device::flex().autodiff();
+        device.seed(5);
+        let (b, s1, s2, heads, d) = (2, 6, 9, 3, 12);
+        for mask in masks(b, s1, s2, &device) {
+            let q: Tensor<3> = Tensor::random([b, s1, d], Distribution::Normal(0.0, 1.5), &device);
+            let k: Tensor<3> = Tensor::random([b, s2, d], Distribution::Normal(0.0, 1.5), &device);
+            let v: Tensor<3> = Tensor::random([b, s2, d], Distribution::Default, &device);
+            let w: Tensor<3> = Tensor::random([b, s1, d], Distribution::Default, &device);
+            let ours = [q.clone(), k.clone(), v.clone()].map(Tensor::require_grad);
+            let theirs = [q, k, v].map(Tensor::require_grad);
+            let [qa, ka, va] = ours.clone();
+            let [qb, kb, vb] = theirs.clone();
+            let a = attention(qa, ka, va, mask.clone(), heads);
+            let r = reference(qb, kb, vb, mask.clone(), heads);
+            close(&to_vec(a.clone()), &to_vec(r.clone()), 1e-5, "output");
+            let ga = (a * w.clone()).sum().backward();
+            let gr = (r * w).sum().backward();
+            for (i, (x, y)) in ours.iter().zip(&theirs).enumerate() {
+                let (gx, gy) = (x.grad(&ga).unwrap(), y.grad(&gr).unwrap());
+                close(&to_vec(gx), &to_vec(gy), 1e-5, ["dq", "dk", "dv"][i]);
+            }
+        }
+    }
+
+    fn flex(values: Vec<f32>, shape: [usize; 3]) -> FlexTensor {
+        FlexTensor::from_data(TensorData::new(values, shape))
+    }
+
+    fn values(t: FlexTensor) -> Vec<f32> {
+        t.into_data().try_to_vec::<f32>().unwrap()
+    }
+
+    /// The standard-op bodies (what the Vulkan backend runs) agree with the kernel, forward,
+    /// probabilities and backward.
+    #[test]
+    fn the_decomposed_bodies_match_the_kernel() {
+        let mut rng = tvve_geom::SeededRng::new(9);
+        let (b, s1, s2, heads, d) = (2, 5, 7, 2, 8);
+        let mut draw =
+            |n: usize| -> Vec<f32> { (0..n).map(|_| rng.uniform(-2.0, 2.0) as f32).collect() };
+        let (q, k, v, g) = (
+            draw(b * s1 * d),
+            draw(b * s2 * d),
+            draw(b * s2 * d),
+            draw(b * s1 * d),
+        );
+        for mask in masks(b, s1, s2, &Device::flex()) {
+            let mask =
+                mask.unwrap_or_else(|| crate::layers::all_false([b, 1, s2], &Device::flex()));
+            let mask = FlexTensor::from_data(mask.into_data());
+            let inputs = || {
+                (
+                    flex(q.clone(), [b, s1, d]),
+                    flex(k.clone(), [b, s2, d]),
+                    flex(v.clone(), [b, s2, d]),
+                )
+            };
+            let (qt, kt, vt) = inputs();
+            let (out_k, p_k) =
+                <Flex as FusedOps>::fused_attention_with_probs(qt, kt, vt, mask.clone(), heads);
+            let (qt, kt, vt) = inputs();
+            let (out_d, p_d) = decomposed_attention::<Flex>(qt, kt, vt, mask.clone(), heads);
+            let (p_k, p_d) = (values(p_k), values(p_d));
+            close(&values(out_k), &values(out_d), 1e-5, "output");
+            close(&p_k, &p_d, 1e-6, "probabilities");
+            let (qt, kt, vt) = inputs();
+            let p = FlexTensor::from_data(TensorData::new(p_k, [b, heads, s1, s2]));
+            let gt = flex(g.clone(), [b, s1, d]);
+            let kernel = <Flex as FusedOps>::fused_attention_backward(
+                qt,
+                kt,
+                vt,
+                p.clone(),
+                mask.clone(),
+                gt.clone(),
+                heads,
+            );
+            let (qt, kt, vt) = inputs();
+            let standard = decomposed_attention_backward::<Flex>([qt, kt, vt], p, mask, gt, heads);
+            close(&values(kernel.0), &values(standard.0), 1e-5, "dq");
+            close(&values(kernel.1), &values(standard.1), 1e-5, "dk");
+            close(&values(kernel.2), &values(standard.2), 1e-5, "dv");
+        }
+    }
+}
