@@ -5,10 +5,10 @@
 //! `query`, `key`, `value`, `output`, so checkpoints of either load into it.
 
 use burn::module::Module;
-use burn::nn::{Initializer, Linear, LinearConfig};
+use burn::nn::{Initializer, LinearConfig};
 use burn::tensor::{Bool, Device, Tensor};
 
-use crate::fused::attention;
+use crate::fused::{Linear, attention};
 
 /// Attention of `heads` heads over width `d`.
 #[derive(Module, Debug)]
@@ -32,10 +32,10 @@ impl Attention {
             fan_out_only: false,
         });
         Attention {
-            query: linear.init(device),
-            key: linear.init(device),
-            value: linear.init(device),
-            output: linear.init(device),
+            query: Linear::from_config(&linear, device),
+            key: Linear::from_config(&linear, device),
+            value: Linear::from_config(&linear, device),
+            output: Linear::from_config(&linear, device),
             heads,
         }
     }
@@ -87,10 +87,10 @@ mod tests {
             .with_dropout(0.0)
             .init(&device);
         let ours = Attention {
-            query: theirs.query.clone(),
-            key: theirs.key.clone(),
-            value: theirs.value.clone(),
-            output: theirs.output.clone(),
+            query: theirs.query.clone().into(),
+            key: theirs.key.clone().into(),
+            value: theirs.value.clone().into(),
+            output: theirs.output.clone().into(),
             heads: 4,
         };
         let x: Tensor<3> = Tensor::random([2, 5, 16], Distribution::Default, &device);

@@ -2,13 +2,11 @@
 //! and a pre-norm transformer block (RVT-2's `PreNorm` attention + feed-forward, dropout off so
 //! that a seed fixes a training run).
 
-use crate::fused::gelu;
 use burn::module::Module;
-use burn::nn::{Linear, LinearConfig};
 use burn::tensor::{Bool, Device, Tensor};
 
 use crate::attention::Attention;
-use crate::fused::LayerNorm;
+use crate::fused::{LayerNorm, Linear, gelu};
 
 /// `Linear -> GELU -> Linear`.
 #[derive(Module, Debug)]
@@ -21,8 +19,8 @@ impl FeedForward {
     /// `d -> hidden -> out`.
     pub fn new(d: usize, hidden: usize, out: usize, device: &Device) -> Self {
         FeedForward {
-            fc1: LinearConfig::new(d, hidden).init(device),
-            fc2: LinearConfig::new(hidden, out).init(device),
+            fc1: Linear::new(d, hidden, device),
+            fc2: Linear::new(hidden, out, device),
         }
     }
 

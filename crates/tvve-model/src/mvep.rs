@@ -21,7 +21,9 @@
 use std::f64::consts::PI;
 
 use burn::module::{Module, Param};
-use burn::nn::{GroupNorm, GroupNormConfig, Initializer, Linear, LinearConfig};
+use burn::nn::{GroupNorm, GroupNormConfig, Initializer, LinearConfig};
+
+use crate::fused::Linear;
 use burn::tensor::activation::{relu, sigmoid, softmax, tanh};
 use burn::tensor::{Device, Tensor, TensorData};
 use tvve_geom::{LookAtParams, SeededRng};
@@ -74,22 +76,20 @@ impl Mvep {
         let h = config.mvep.hidden;
         let k = config.mvep.views;
         Mvep {
-            point_in: LinearConfig::new(POINT_FEATURES, 64).init(device),
-            point_out: LinearConfig::new(64, 128).init(device),
+            point_in: Linear::new(POINT_FEATURES, 64, device),
+            point_out: Linear::new(64, 128, device),
             point_norm: GroupNormConfig::new(8, 128).init(device),
-            pool_in: LinearConfig::new(128, 128).init(device),
-            pool_out: LinearConfig::new(128, 1).init(device),
-            global: LinearConfig::new(128, h).init(device),
+            pool_in: Linear::new(128, 128, device),
+            pool_out: Linear::new(128, 1, device),
+            global: Linear::new(128, h, device),
             global_norm: LayerNorm::new(h, device),
-            view_hidden: (0..k)
-                .map(|_| LinearConfig::new(h, h).init(device))
-                .collect(),
+            view_hidden: (0..k).map(|_| Linear::new(h, h, device)).collect(),
             view_out: initial_views(k, (config.mvep.r_min, config.mvep.r_max))
                 .iter()
                 .map(|u| view_head(h, u, device))
                 .collect(),
-            critic_hidden: LinearConfig::new(h, h).init(device),
-            critic_out: LinearConfig::new(h, 1).init(device),
+            critic_hidden: Linear::new(h, h, device),
+            critic_out: Linear::new(h, 1, device),
             r_range: (config.mvep.r_min, config.mvep.r_max),
         }
     }
@@ -193,12 +193,12 @@ impl MvepOutput {
 
 /// One view head `h -> (mu, log sigma)`: near-zero weights, `mu`'s bias at `u0`, log sigma 0.
 fn view_head(h: usize, u0: &[f32; VIEW_PARAMS], device: &Device) -> Linear {
-    let mut head = LinearConfig::new(h, 2 * VIEW_PARAMS)
-        .with_initializer(Initializer::KaimingUniform {
+    let config =
+        LinearConfig::new(h, 2 * VIEW_PARAMS).with_initializer(Initializer::KaimingUniform {
             gain: VIEW_HEAD_INIT_GAIN / 3f64.sqrt(),
             fan_out_only: false,
-        })
-        .init(device);
+        });
+    let mut head = Linear::from_config(&config, device);
     let mut bias = [0.0f32; 2 * VIEW_PARAMS];
     bias[..VIEW_PARAMS].copy_from_slice(u0);
     head.bias = Some(Param::from_tensor(Tensor::<1>::from_floats(bias, device)));

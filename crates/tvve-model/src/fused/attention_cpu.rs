@@ -14,6 +14,7 @@
 
 use rayon::prelude::*;
 
+use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
 use super::softmax_cpu::{rows_backward_in_place, rows_in_place};
 
 /// The score given to masked (query, key) pairs before the softmax (burn-nn's `min_float`).
@@ -65,123 +66,44 @@ pub struct Mask<'a> {
     pub rows: usize,
 }
 
-/// A pointer that rayon tasks share, each writing its own disjoint block of the buffer.
-#[derive(Clone, Copy)]
-struct SharedOut(*mut f32);
-// SAFETY: every task writes a block no other task touches (its head's columns of its sample's
-// rows, or its own score matrix), and the buffer outlives the parallel loop.
-unsafe impl Send for SharedOut {}
-unsafe impl Sync for SharedOut {}
-
-impl SharedOut {
-    /// The pointer (a method, so that closures capture the `Sync` wrapper, not its field).
-    fn at(self, offset: usize) -> *mut f32 {
-        self.0.wrapping_add(offset)
-    }
-}
-
-/// A strided matrix operand: element `(r, c)` is at `ptr + r * rs + c * cs`.
-#[derive(Clone, Copy)]
-struct Strided {
-    ptr: *const f32,
-    rs: isize,
-    cs: isize,
-}
-
-/// `dst[m x n] (row stride dst_rs) = scale * a[m x k] b[k x n]`, single-threaded.
-///
-/// # Safety
-/// The operands and destination must be valid for the given sizes and strides.
-unsafe fn product(
-    (m, n, k): (usize, usize, usize),
-    dst: *mut f32,
-    dst_rs: usize,
-    a: Strided,
-    b: Strided,
-    scale: f32,
-) {
-    // SAFETY: forwarded from the caller; `read_dst` is false, so `dst` may be uninitialised.
-    unsafe {
-        gemm::gemm(
-            m,
-            n,
-            k,
-            dst,
-            1,
-            dst_rs as isize,
-            false,
-            a.ptr,
-            a.cs,
-            a.rs,
-            b.ptr,
-            b.cs,
-            b.rs,
-            0.0,
-            scale,
-            false,
-            false,
-            false,
-            gemm::Parallelism::None,
-        );
-    }
-}
-
-/// A `len`-element buffer that the caller fills completely before reading it.
-fn uninit(len: usize) -> Vec<f32> {
-    Vec::with_capacity(len)
-}
-
-/// Marks an [`uninit`] buffer as filled.
-///
-/// # Safety
-/// Every one of its `len` elements must have been written.
-unsafe fn filled(mut v: Vec<f32>, len: usize) -> Vec<f32> {
-    // SAFETY: the capacity is `len` and the caller wrote every element.
-    unsafe { v.set_len(len) };
-    v
-}
-
-/// One head's probabilities `P = softmax(scale Q K^T)` with masked pairs at [`MASKED_SCORE`],
-/// written to `p` (`s1 * s2` elements, may be uninitialised).
-///
-/// # Safety
-/// `q`, `k` are `[batch, s, d]` buffers of `dims`; `p` is valid for `s1 * s2` writes.
-unsafe fn head_probs(
-    dims: &AttentionDims,
-    (b, h): (usize, usize),
-    q: &[f32],
-    k: &[f32],
-    mask: Option<Mask>,
-    p: *mut f32,
-) {
-    let (d, dk, s1, s2) = (dims.d() as isize, dims.dk, dims.s1, dims.s2);
-    let qh = Strided {
-        ptr: q[b * s1 * dims.d() + h * dk..].as_ptr(),
-        rs: d,
-        cs: 1,
-    };
-    let kt = Strided {
-        ptr: k[b * s2 * dims.d() + h * dk..].as_ptr(),
-        rs: 1,
-        cs: d,
-    };
-    // SAFETY: the operands lie inside `q` and `k` (checked by the callers' length asserts); `p`
-    // has `s1 * s2` elements, all written by the product before the slice is made.
-    let scores = unsafe {
-        product((s1, s2, dk), p, s2, qh, kt, dims.scale());
-        std::slice::from_raw_parts_mut(p, dims.scores())
-    };
-    if let Some(mask) = mask {
-        for (i, row) in scores.chunks_exact_mut(s2).enumerate() {
-            let flags = &mask.masked[dims.mask_row(b, i, mask.rows)..][..s2];
-            for (s, &f) in row.iter_mut().zip(flags) {
-                if f != 0 {
-                    *s = MASKED_SCORE;
-                }
+/// Sets the masked pairs of sample `b`'s `[s1, s2]` block to `value`.
+fn fill_masked(dims: &AttentionDims, b: usize, block: &mut [f32], mask: Option<Mask>, value: f32) {
+    let Some(mask) = mask else { return };
+    for (i, row) in block.chunks_exact_mut(dims.s2).enumerate() {
+        let flags = &mask.masked[dims.mask_row(b, i, mask.rows)..][..dims.s2];
+        for (x, &f) in row.iter_mut().zip(flags) {
+            if f != 0 {
+                *x = value;
             }
         }
     }
+}
+
+/// One head's probabilities `P = softmax(scale Q K^T)` with masked pairs at [`MASKED_SCORE`],
+/// written to `p` (`s1 * s2` elements, may be uninitialised before).
+///
+/// # Safety
+/// `q`, `k` are `[batch, s, d]` buffers of `dims`; `p` is valid for `s1 * s2` writes and no
+/// other thread touches it.
+unsafe fn head_probs<'p>(
+    dims: &AttentionDims,
+    (b, h): (usize, usize),
+    (q, k): (&[f32], &[f32]),
+    mask: Option<Mask>,
+    p: *mut f32,
+) -> &'p [f32] {
+    let (d, dk, s1, s2) = (dims.d(), dims.dk, dims.s1, dims.s2);
+    let qh = Strided::rows(q, b * s1 * d + h * dk, d);
+    let kt = Strided::transposed(k, b * s2 * d + h * dk, d);
+    // SAFETY: the operands lie inside `q` and `k` (the callers check their sizes); `p` has
+    // `s1 * s2` elements, all written by the product before the slice is made.
+    let scores = unsafe {
+        product((s1, s2, dk), p, s2, qh, kt, Product::scaled(dims.scale()));
+        std::slice::from_raw_parts_mut(p, dims.scores())
+    };
+    fill_masked(dims, b, scores, mask, MASKED_SCORE);
     rows_in_place(scores, s2);
+    scores
 }
 
 fn check_inputs(dims: &AttentionDims, q: &[f32], k: &[f32], v: &[f32], mask: Option<Mask>) {
@@ -203,9 +125,7 @@ fn check_inputs(dims: &AttentionDims, q: &[f32], k: &[f32], v: &[f32], mask: Opt
 /// `[batch, heads, s1, s2]` that [`backward`] needs.
 pub fn forward(
     dims: AttentionDims,
-    q: &[f32],
-    k: &[f32],
-    v: &[f32],
+    (q, k, v): (&[f32], &[f32], &[f32]),
     mask: Option<Mask>,
     keep_probs: bool,
 ) -> (Vec<f32>, Option<Vec<f32>>) {
@@ -220,28 +140,25 @@ pub fn forward(
     let task = |t: usize, scratch: &mut Vec<f32>| {
         let (b, h) = (t / dims.heads, t % dims.heads);
         let p = if keep_probs {
-            // SAFETY: task `t` owns the `t`-th score block of `probs`.
+            // Task `t` owns the `t`-th score block of `probs`.
             probs_ptr.at(t * dims.scores())
         } else {
             scratch.reserve(dims.scores());
             scratch.as_mut_ptr()
         };
-        // SAFETY: `p` is valid for one score block; the inputs were size-checked above.
-        unsafe { head_probs(&dims, (b, h), q, k, mask, p) };
-        let vh = Strided {
-            ptr: v[b * s2 * d + h * dk..].as_ptr(),
-            rs: d as isize,
-            cs: 1,
-        };
-        let ph = Strided {
-            ptr: p,
-            rs: s2 as isize,
-            cs: 1,
-        };
-        // SAFETY: task `t` writes only head `h`'s columns of sample `b`'s rows of `out`.
+        // SAFETY: `p` is valid for one score block, this task's own; the inputs were
+        // size-checked above. Task `t` then writes only head `h`'s columns of sample `b`'s
+        // rows of `out`.
         unsafe {
-            let dst = out_ptr.at(b * s1 * d + h * dk);
-            product((s1, dk, s2), dst, d, ph, vh, 1.0);
+            let p = head_probs(&dims, (b, h), (q, k), mask, p);
+            product(
+                (s1, dk, s2),
+                out_ptr.at(b * s1 * d + h * dk),
+                d,
+                Strided::rows(p, 0, s2),
+                Strided::rows(v, b * s2 * d + h * dk, d),
+                Product::scaled(1.0),
+            );
         }
     };
     (0..dims.batch * dims.heads)
@@ -280,74 +197,44 @@ pub fn backward(
         let (b, h) = (t / dims.heads, t % dims.heads);
         let (dq_ptr, dk_ptr, dv_ptr) = ptrs;
         let ph = &p[t * dims.scores()..][..dims.scores()];
-        let at = |x: &[f32], s: usize, rs: isize, cs: isize| Strided {
-            ptr: x[b * s * d + h * dk..].as_ptr(),
-            rs,
-            cs,
-        };
-        let d_rs = d as isize;
-        let pt = Strided {
-            ptr: ph.as_ptr(),
-            rs: 1,
-            cs: s2 as isize,
-        };
+        let (at1, at2) = (b * s1 * d + h * dk, b * s2 * d + h * dk);
+        let plain = Product::scaled(1.0);
+        let scaled = Product::scaled(dims.scale());
         ds.reserve(dims.scores());
         // SAFETY: each destination block is head `h`'s columns of sample `b`'s rows, written
         // by this task only; `ds` holds one score block, filled by its product before use.
         unsafe {
+            let dv_h = dv_ptr.at(at2);
             product(
                 (s2, dk, s1),
-                dv_ptr.at(b * s2 * d + h * dk),
+                dv_h,
                 d,
-                pt,
-                at(g, s1, d_rs, 1),
-                1.0,
+                Strided::transposed(ph, 0, s2),
+                Strided::rows(g, at1, d),
+                plain,
             );
-            product(
-                (s1, s2, dk),
-                ds.as_mut_ptr(),
-                s2,
-                at(g, s1, d_rs, 1),
-                at(v, s2, 1, d_rs),
-                1.0,
-            );
+            let gv = (Strided::rows(g, at1, d), Strided::transposed(v, at2, d));
+            product((s1, s2, dk), ds.as_mut_ptr(), s2, gv.0, gv.1, plain);
             let dscores = std::slice::from_raw_parts_mut(ds.as_mut_ptr(), dims.scores());
             rows_backward_in_place(ph, dscores, s2);
-            if let Some(mask) = mask {
-                for (i, row) in dscores.chunks_exact_mut(s2).enumerate() {
-                    let flags = &mask.masked[dims.mask_row(b, i, mask.rows)..][..s2];
-                    for (x, &f) in row.iter_mut().zip(flags) {
-                        if f != 0 {
-                            *x = 0.0;
-                        }
-                    }
-                }
-            }
-            let dsh = Strided {
-                ptr: dscores.as_ptr(),
-                rs: s2 as isize,
-                cs: 1,
-            };
-            let dst = Strided {
-                ptr: dscores.as_ptr(),
-                rs: 1,
-                cs: s2 as isize,
-            };
+            fill_masked(&dims, b, dscores, mask, 0.0);
+            let dscores = &*dscores;
+            let (dq_h, dk_h) = (dq_ptr.at(at1), dk_ptr.at(at2));
             product(
                 (s1, dk, s2),
-                dq_ptr.at(b * s1 * d + h * dk),
+                dq_h,
                 d,
-                dsh,
-                at(k, s2, d_rs, 1),
-                dims.scale(),
+                Strided::rows(dscores, 0, s2),
+                Strided::rows(k, at2, d),
+                scaled,
             );
             product(
                 (s2, dk, s1),
-                dk_ptr.at(b * s2 * d + h * dk),
+                dk_h,
                 d,
-                dst,
-                at(q, s1, d_rs, 1),
-                dims.scale(),
+                Strided::transposed(dscores, 0, s2),
+                Strided::rows(q, at1, d),
+                scaled,
             );
         }
     };

@@ -157,3 +157,16 @@ pub(super) fn decomposed_attention_backward<B: FusedOps>(
         merge_heads::<B>(dv),
     )
 }
+
+/// [`FusedOps::fused_linear_backward`] from the backend's own linear backward ops.
+pub(super) fn decomposed_linear_backward<B: Backend>(
+    x: FloatTensor<B>,
+    w: FloatTensor<B>,
+    g: FloatTensor<B>,
+) -> (FloatTensor<B>, FloatTensor<B>, FloatTensor<B>) {
+    (
+        <B as ModuleOps<B>>::linear_x_backward(w, g.clone()),
+        <B as ModuleOps<B>>::linear_weight_backward(x, g.clone()),
+        <B as ModuleOps<B>>::linear_bias_backward(g),
+    )
+}

@@ -3,16 +3,16 @@
 //! falls back to the standard ops.
 
 use burn::backend::flex::FlexTensor;
-use burn::backend::ops::{ActivationOps, FloatTensorOps};
+use burn::backend::ops::{ActivationOps, FloatTensorOps, ModuleOps};
 use burn::backend::{Flex, TensorMetadata};
 use burn::tensor::{BoolStore, DType, TensorData};
 
 use super::attention_cpu::{self, AttentionDims, Mask};
 use super::decomposed::{
     decomposed_attention, decomposed_attention_backward, decomposed_gelu_backward,
-    decomposed_layer_norm, decomposed_layer_norm_backward,
+    decomposed_layer_norm, decomposed_layer_norm_backward, decomposed_linear_backward,
 };
-use super::{FusedOps, gelu_cpu, layer_norm_cpu, softmax_cpu};
+use super::{FusedOps, gelu_cpu, layer_norm_cpu, linear_cpu, softmax_cpu};
 
 /// `[outer, len, inner]` around axis `dim` of `shape`.
 fn around_axis(shape: &[usize], dim: usize) -> (usize, usize) {
@@ -108,8 +108,8 @@ impl AttentionCall {
 
     /// Output and (with `keep_probs`) probabilities as tensors.
     fn forward(&self, keep_probs: bool) -> (FlexTensor, Option<FlexTensor>) {
-        let (q, k, v) = self.operands();
-        let (out, probs) = attention_cpu::forward(self.dims, q, k, v, self.mask(), keep_probs);
+        let (out, probs) =
+            attention_cpu::forward(self.dims, self.operands(), self.mask(), keep_probs);
         let AttentionDims {
             batch,
             s1,
@@ -124,7 +124,81 @@ impl AttentionCall {
     }
 }
 
+/// The output shape of a linear layer: `x`'s with the last axis `d_out` wide.
+fn with_last(shape: &burn::tensor::Shape, d_out: usize) -> Vec<usize> {
+    let mut dims = shape.to_vec();
+    if let Some(last) = dims.last_mut() {
+        *last = d_out;
+    }
+    dims
+}
+
 impl FusedOps for Flex {
+    fn fused_linear(x: FlexTensor, w: FlexTensor, b: FlexTensor) -> FlexTensor {
+        let (xs, ws) = (x.shape(), w.shape());
+        let fits = ws.num_dims() == 2
+            && xs.num_dims() >= 1
+            && xs[xs.num_dims() - 1] == ws[0]
+            && ws[0] * ws[1] > 0
+            && b.shape().num_elements() == ws[1];
+        let operands = (
+            contiguous_f32(x.clone()),
+            contiguous_f32(w.clone()),
+            contiguous_f32(b.clone()),
+        );
+        match (fits, operands) {
+            (true, (Some((x, rx)), Some((w, rw)), Some((b, rb)))) => {
+                let y = linear_cpu::forward(
+                    &x.storage::<f32>()[rx],
+                    &w.storage::<f32>()[rw],
+                    Some(&b.storage::<f32>()[rb]),
+                    ws[0],
+                    ws[1],
+                );
+                FlexTensor::from_data(TensorData::new(y, with_last(&xs, ws[1])))
+            }
+            _ => <Self as ModuleOps<Self>>::linear(x, w, Some(b)),
+        }
+    }
+
+    fn fused_linear_backward(
+        x: FlexTensor,
+        w: FlexTensor,
+        g: FlexTensor,
+    ) -> (FlexTensor, FlexTensor, FlexTensor) {
+        let (xs, ws) = (x.shape(), w.shape());
+        let fits = ws.num_dims() == 2
+            && xs.num_dims() >= 1
+            && xs[xs.num_dims() - 1] == ws[0]
+            && ws[0] * ws[1] > 0
+            && g.shape().to_vec() == with_last(&xs, ws[1]);
+        match (
+            fits,
+            contiguous_f32(x.clone()),
+            contiguous_f32(w.clone()),
+            contiguous_f32(g.clone()),
+        ) {
+            (true, Some((xc, rx)), Some((wc, rw)), Some((gc, rg))) => {
+                let (dx, dw, db) = linear_cpu::backward(
+                    &xc.storage::<f32>()[rx],
+                    &wc.storage::<f32>()[rw],
+                    &gc.storage::<f32>()[rg],
+                    ws[0],
+                    ws[1],
+                );
+                let tensor = |v, shape: burn::tensor::Shape| {
+                    FlexTensor::from_data(TensorData::new(v, shape))
+                };
+                (
+                    tensor(dx, xs),
+                    tensor(dw, ws.clone()),
+                    tensor(db, [ws[1]].into()),
+                )
+            }
+            _ => decomposed_linear_backward::<Self>(x, w, g),
+        }
+    }
+
     fn fused_attention(
         q: FlexTensor,
         k: FlexTensor,

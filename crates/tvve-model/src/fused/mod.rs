@@ -13,16 +13,24 @@
 //! shift gradients ([`layer_norm_cpu`]); and GELU ([`gelu`]), one pass each way with the exact
 //! derivative ([`gelu_cpu`]).
 //!
+//! Attention ([`attention`]) and linear layers ([`linear`], [`Linear`]) are one op each too,
+//! running their products as `gemm` calls on strided views of the operands into buffers that
+//! are never zeroed ([`attention_cpu`], [`linear_cpu`]): no head-split copies, no extra passes
+//! over the scores, no bias added afterwards.
+//!
 //! Here: the [`FusedOps`] trait and the tensor-level functions. Its implementations live beside
 //! it: `flex` (the kernels), `autodiff` (the backward nodes), `decomposed` (the standard-op
-//! bodies other backends run).
+//! bodies other backends run); `modules` has the burn-nn-compatible layers.
 
 mod attention_cpu;
 mod autodiff;
 mod decomposed;
 mod flex;
 mod gelu_cpu;
+mod gemm;
 mod layer_norm_cpu;
+mod linear_cpu;
+mod modules;
 mod simd;
 mod softmax_cpu;
 
@@ -34,8 +42,9 @@ use burn::tensor::{Bool, Tensor};
 pub use attention_cpu::MASKED_SCORE;
 use decomposed::{
     decomposed_attention, decomposed_attention_backward, decomposed_gelu_backward,
-    decomposed_layer_norm, decomposed_layer_norm_backward,
+    decomposed_layer_norm, decomposed_layer_norm_backward, decomposed_linear_backward,
 };
+pub use modules::{LayerNorm, Linear};
 
 /// Ops of this crate that a backend runs as one kernel (with a hand-written backward under
 /// autodiff). The default bodies are the backend's own ops, so a backend without a fused
@@ -142,6 +151,27 @@ pub trait FusedOps: Backend {
     ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>) {
         decomposed_attention_backward::<Self>([q, k, v], p, mask, g, heads)
     }
+
+    /// `x w + b` over the last axis of `x: [..., d_in]`, with `w: [d_in, d_out]` and
+    /// `b: [d_out]` (burn's `linear`; the bias is not optional because burn's extension macro
+    /// passes `Option`s of tensors through unconverted).
+    fn fused_linear(
+        x: FloatTensor<Self>,
+        w: FloatTensor<Self>,
+        b: FloatTensor<Self>,
+    ) -> FloatTensor<Self> {
+        <Self as ModuleOps<Self>>::linear(x, w, Some(b))
+    }
+
+    /// The gradients `(dx, dw, db)` of [`FusedOps::fused_linear`] from its input, its weight
+    /// and the output gradient `g`.
+    fn fused_linear_backward(
+        x: FloatTensor<Self>,
+        w: FloatTensor<Self>,
+        g: FloatTensor<Self>,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>) {
+        decomposed_linear_backward::<Self>(x, w, g)
+    }
 }
 
 /// burn's cubecl backend (wgpu on Vulkan here) runs the standard-op bodies.
@@ -169,41 +199,6 @@ pub fn layer_norm<const D: usize>(
     ))
 }
 
-/// burn-nn's `LayerNorm` (the same parameters, initialisation and record, so checkpoints load
-/// either way) computed by [`layer_norm`].
-#[derive(burn::module::Module, Debug)]
-pub struct LayerNorm {
-    /// The scale, initialised to ones.
-    pub gamma: burn::module::Param<Tensor<1>>,
-    /// The shift, initialised to zeros (always present, as burn-nn's default).
-    pub beta: Option<burn::module::Param<Tensor<1>>>,
-    /// Added to the variance.
-    pub epsilon: f64,
-}
-
-impl LayerNorm {
-    /// A layer norm over `d` features with burn-nn's defaults (`epsilon = 1e-5`).
-    pub fn new(d: usize, device: &burn::tensor::Device) -> Self {
-        let config = burn::nn::LayerNormConfig::new(d);
-        let nn = config.init(device);
-        LayerNorm {
-            gamma: nn.gamma,
-            beta: nn.beta,
-            epsilon: config.epsilon,
-        }
-    }
-
-    /// Normalises the last axis of `x`.
-    pub fn forward<const D: usize>(&self, x: Tensor<D>) -> Tensor<D> {
-        let gamma = self.gamma.val();
-        let beta = match &self.beta {
-            Some(b) => b.val(),
-            None => gamma.zeros_like(),
-        };
-        layer_norm(x, gamma, beta, self.epsilon)
-    }
-}
-
 /// Scaled dot-product attention of `heads` heads over unsplit projections (see
 /// [`FusedOps::fused_attention`]), as one op: `q: [batch, s1, d]`, `k, v: [batch, s2, d]`,
 /// `mask: [batch, 1 or s1, s2]` (true = ignored; none = no key is ignored).
@@ -224,6 +219,19 @@ pub fn attention(
         mask.into_dispatch(),
         heads,
     ))
+}
+
+/// `x w (+ b)` over the last axis of `x`, as one op with a bias (see
+/// [`FusedOps::fused_linear`]), burn's `linear` without one.
+pub fn linear<const D: usize>(x: Tensor<D>, w: Tensor<2>, b: Option<Tensor<1>>) -> Tensor<D> {
+    match b {
+        Some(b) => Tensor::from_dispatch(<Dispatch as FusedOps>::fused_linear(
+            x.into_dispatch(),
+            w.into_dispatch(),
+            b.into_dispatch(),
+        )),
+        None => burn::tensor::module::linear(x, w, None),
+    }
 }
 
 /// `softmax(x)` along `dim`, as one op (see the module comment).

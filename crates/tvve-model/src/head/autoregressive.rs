@@ -13,13 +13,12 @@
 //! autoregressive one either way.
 
 use burn::module::{Module, Param};
-use burn::nn::{
-    Embedding, EmbeddingConfig, Initializer, LayerNorm, LayerNormConfig, Linear, LinearConfig,
-};
+use burn::nn::{Embedding, EmbeddingConfig, Initializer, LayerNorm, LayerNormConfig};
 use burn::tensor::{Bool, Device, Tensor, TensorData};
 
 use super::{DiscreteLogits, Teacher, argmax_rows};
 use crate::ModelConfig;
+use crate::fused::Linear;
 use crate::layers::{TransformerBlock, int_tensor};
 use crate::mvt::Mvt;
 
@@ -52,8 +51,8 @@ impl ArHead {
                 std: 0.02,
             }
             .init([positions, w], device),
-            stage1_value: LinearConfig::new(3, w).init(device),
-            prompt_value: LinearConfig::new(config.feature_channels, w).init(device),
+            stage1_value: Linear::new(3, w, device),
+            prompt_value: Linear::new(config.feature_channels, w, device),
             // rot-x, rot-y, rot-z values (inputs of the next token) and the gripper value.
             rotation_value: [bins, bins, bins, 2]
                 .into_iter()
@@ -63,12 +62,10 @@ impl ArHead {
                 .map(|_| TransformerBlock::new(w, config.head.heads, 4, device))
                 .collect(),
             norm: LayerNormConfig::new(w).init(device),
-            point_query: LinearConfig::new(w, config.feature_channels).init(device),
-            rotation_out: (0..3)
-                .map(|_| LinearConfig::new(w, bins).init(device))
-                .collect(),
-            gripper_out: LinearConfig::new(w, 2).init(device),
-            collision_out: LinearConfig::new(w, 2).init(device),
+            point_query: Linear::new(w, config.feature_channels, device),
+            rotation_out: (0..3).map(|_| Linear::new(w, bins, device)).collect(),
+            gripper_out: Linear::new(w, 2, device),
+            collision_out: Linear::new(w, 2, device),
             prompts,
         }
     }

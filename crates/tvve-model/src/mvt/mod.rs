@@ -16,11 +16,12 @@ pub use upsample::ConvexUpsample;
 
 use burn::module::{Module, Param};
 use burn::nn::conv::{Conv2d, Conv2dConfig};
-use burn::nn::{GroupNorm, GroupNormConfig, Initializer, Linear, LinearConfig};
+use burn::nn::{GroupNorm, GroupNormConfig, Initializer};
 use burn::tensor::activation::leaky_relu;
 use burn::tensor::{Bool, Device, Int, Tensor};
 
 use crate::ModelConfig;
+use crate::fused::Linear;
 use crate::layers::TransformerBlock;
 use crate::taskmoe::{MoeAux, TaskMoe};
 
@@ -91,20 +92,20 @@ impl Mvt {
             .with_stride([config.patch_size; 2])
             .init(device),
             patch_norm: GroupNormConfig::new(4, pc).init(device),
-            proprio: LinearConfig::new(config.proprio_dim, pc).init(device),
+            proprio: Linear::new(config.proprio_dim, pc, device),
             position: Initializer::Normal {
                 mean: 0.0,
                 std: 0.02,
             }
             .init([1, tokens, 2 * pc], device),
-            input_proj: LinearConfig::new(2 * pc, d).init(device),
-            language_proj: LinearConfig::new(config.language_dim(), d).init(device),
+            input_proj: Linear::new(2 * pc, d, device),
+            language_proj: Linear::new(config.language_dim(), d, device),
             view_blocks: (0..half).map(|_| block()).collect(),
             moe: (0..moe_layers)
                 .map(|_| TaskMoe::new(config, device))
                 .collect(),
             joint_blocks: (0..half).map(|_| block()).collect(),
-            output_proj: LinearConfig::new(d, config.feature_channels).init(device),
+            output_proj: Linear::new(d, config.feature_channels, device),
             decoder: ConvexUpsample::new(config.feature_channels, config.patch_size, device),
             views,
             patch: config.patch_size,

@@ -22,12 +22,13 @@ pub use aux::{MoeAux, RoutingStats};
 pub use routing::{Dispatch, capacity, route};
 
 use burn::module::{Module, Param};
-use burn::nn::{Embedding, EmbeddingConfig, Initializer, Linear, LinearConfig};
+use burn::nn::{Embedding, EmbeddingConfig, Initializer};
 use burn::tensor::activation::softmax;
 use burn::tensor::{Bool, Device, IndexingUpdateOp, Int, Tensor, TensorData};
 
 use crate::ModelConfig;
 use crate::attention::Attention;
+use crate::fused::Linear;
 use crate::layers::{FeedForward, int_tensor, to_vec};
 
 /// One TaskMoE layer of width `D`.
@@ -63,7 +64,7 @@ impl TaskMoe {
             cross_attention: Attention::new(d, config.heads, device),
             task_embedding: EmbeddingConfig::new(config.num_tasks, d).init(device),
             film: FeedForward::new(2 * d, d, 2 * d, device),
-            gate_head: LinearConfig::new(d, m.gates).init(device),
+            gate_head: Linear::new(d, m.gates, device),
             task_gates: small.init([config.num_tasks, m.gates], device),
             expert_weight: Initializer::KaimingUniform {
                 gain: 1.0 / 3f64.sqrt(),
