@@ -66,15 +66,26 @@ pub struct Mask<'a> {
     pub rows: usize,
 }
 
-/// Sets the masked pairs of sample `b`'s `[s1, s2]` block to `value`.
+/// Sets the masked pairs of sample `b`'s `[s1, s2]` block to `value`. A key padding mask (one
+/// row per sample) is turned into the list of its masked keys first, so each row costs only
+/// its few padded keys; a per-pair mask is applied with a branch-free select.
 fn fill_masked(dims: &AttentionDims, b: usize, block: &mut [f32], mask: Option<Mask>, value: f32) {
     let Some(mask) = mask else { return };
-    for (i, row) in block.chunks_exact_mut(dims.s2).enumerate() {
-        let flags = &mask.masked[dims.mask_row(b, i, mask.rows)..][..dims.s2];
-        for (x, &f) in row.iter_mut().zip(flags) {
-            if f != 0 {
-                *x = value;
+    let s2 = dims.s2;
+    if mask.rows == 1 {
+        let flags = &mask.masked[dims.mask_row(b, 0, 1)..][..s2];
+        let masked: Vec<usize> = (0..s2).filter(|&j| flags[j] != 0).collect();
+        for row in block.chunks_exact_mut(s2) {
+            for &j in &masked {
+                row[j] = value;
             }
+        }
+        return;
+    }
+    for (i, row) in block.chunks_exact_mut(s2).enumerate() {
+        let flags = &mask.masked[dims.mask_row(b, i, mask.rows)..][..s2];
+        for (x, &f) in row.iter_mut().zip(flags) {
+            *x = if f != 0 { value } else { *x };
         }
     }
 }
