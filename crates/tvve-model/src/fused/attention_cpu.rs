@@ -268,6 +268,7 @@ mod tests {
     use burn::backend::flex::FlexTensor;
     use burn::tensor::{Bool, Device, Distribution, Tensor, TensorData, activation};
 
+    use super::super::assert_close as close;
     use super::super::decomposed::{decomposed_attention, decomposed_attention_backward};
     use super::super::{FusedOps, attention};
     use super::MASKED_SCORE;
@@ -300,13 +301,6 @@ mod tests {
             .matmul(split(v, s2))
             .swap_dims(1, 2)
             .reshape([b, s1, d])
-    }
-
-    fn close(a: &[f32], b: &[f32], tol: f32, what: &str) {
-        assert_eq!(a.len(), b.len(), "{what}: sizes");
-        for (i, (x, y)) in a.iter().zip(b).enumerate() {
-            assert!((x - y).abs() <= tol, "{what}[{i}]: {x} vs {y}");
-        }
     }
 
     /// Masks of each kind the model passes: none, key padding `[b, 1, s2]`, and per pair

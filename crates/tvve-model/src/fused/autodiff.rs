@@ -11,6 +11,18 @@ use burn::backend::tensor::{BoolTensor, FloatTensor};
 
 use super::FusedOps;
 
+/// Hands each tracked parent (`ops.parents`) its gradient, in order (a macro: burn does not
+/// export the parents' node type).
+macro_rules! register {
+    ($grads:expr, $parents:expr, $gradients:expr) => {
+        for (node, grad) in $parents.into_iter().zip($gradients) {
+            if let Some(node) = node {
+                $grads.register::<B>(node.id, grad);
+            }
+        }
+    };
+}
+
 impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
     fn fused_softmax(x: FloatTensor<Self>, dim: usize) -> FloatTensor<Self> {
         #[derive(Debug)]
@@ -66,11 +78,7 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
                 let g = grads.consume::<B>(&ops.node);
                 let ([q, k, v], p, mask, heads) = ops.state;
                 let (dq, dk, dv) = B::fused_attention_backward(q, k, v, p, mask, g, heads);
-                for (node, grad) in ops.parents.into_iter().zip([dq, dk, dv]) {
-                    if let Some(node) = node {
-                        grads.register::<B>(node.id, grad);
-                    }
-                }
+                register!(grads, ops.parents, [dq, dk, dv]);
             }
         }
 
@@ -112,11 +120,7 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
                 let g = grads.consume::<B>(&ops.node);
                 let (x, w) = ops.state;
                 let (dx, dw, db) = B::fused_linear_backward(x, w, g);
-                for (node, grad) in ops.parents.into_iter().zip([dx, dw, db]) {
-                    if let Some(node) = node {
-                        grads.register::<B>(node.id, grad);
-                    }
-                }
+                register!(grads, ops.parents, [dx, dw, db]);
             }
         }
 
@@ -154,11 +158,7 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
                 let g = grads.consume::<B>(&ops.node);
                 let (x, gamma, stats) = ops.state;
                 let (dx, dgamma, dbeta) = B::fused_layer_norm_backward(x, gamma, stats, g);
-                for (node, grad) in [(node_x, dx), (node_gamma, dgamma), (node_beta, dbeta)] {
-                    if let Some(node) = node {
-                        grads.register::<B>(node.id, grad);
-                    }
-                }
+                register!(grads, [node_x, node_gamma, node_beta], [dx, dgamma, dbeta]);
             }
         }
 

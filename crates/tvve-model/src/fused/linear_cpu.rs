@@ -110,19 +110,10 @@ mod tests {
     use burn::nn::LinearConfig;
     use burn::tensor::{Device, Distribution, Tensor, TensorData};
 
+    use super::super::assert_close as close;
     use super::super::decomposed::decomposed_linear_backward;
     use super::super::{FusedOps, Linear};
     use crate::layers::to_vec;
-
-    fn close(a: &[f32], b: &[f32], tol: f32, what: &str) {
-        assert_eq!(a.len(), b.len(), "{what}: sizes");
-        for (i, (x, y)) in a.iter().zip(b).enumerate() {
-            assert!(
-                (x - y).abs() <= tol * (1.0 + y.abs()),
-                "{what}[{i}]: {x} vs {y}"
-            );
-        }
-    }
 
     /// Output and the input, weight and bias gradients agree with burn-nn's `Linear` on 2-D
     /// and 3-D inputs, small and above the threading threshold.

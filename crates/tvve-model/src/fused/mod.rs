@@ -242,6 +242,19 @@ pub fn softmax<const D: usize>(x: Tensor<D>, dim: usize) -> Tensor<D> {
     ))
 }
 
+/// Asserts that `a` and `b` agree element by element within `tol` (relative above 1 in
+/// magnitude), naming `what` and the first element that does not.
+#[cfg(test)]
+pub(crate) fn assert_close(a: &[f32], b: &[f32], tol: f32, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: sizes");
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= tol * y.abs().max(1.0),
+            "{what}[{i}]: {x} vs {y}"
+        );
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use burn::tensor::{Device, Distribution, Tensor, activation};
@@ -250,10 +263,7 @@ mod tests {
     use crate::layers::to_vec;
 
     fn close(a: &[f32], b: &[f32], tol: f32) {
-        assert_eq!(a.len(), b.len());
-        for (i, (x, y)) in a.iter().zip(b).enumerate() {
-            assert!((x - y).abs() <= tol, "element {i}: {x} vs {y}");
-        }
+        super::assert_close(a, b, tol, "element");
     }
 
     /// Forward and gradient agree with burn's decomposed softmax, on every axis.

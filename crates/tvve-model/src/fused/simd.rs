@@ -38,4 +38,23 @@ pub fn sum_of(xs: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
+/// `sum(a * b)` with `LANES` accumulators.
+#[inline(always)]
+pub fn dot_of(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0.0f32; LANES];
+    let (ac, bc) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f32 = ac
+        .remainder()
+        .iter()
+        .zip(bc.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ac.zip(bc) {
+        for j in 0..LANES {
+            acc[j] += x[j] * y[j];
+        }
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
 pub(crate) use tvve_geom::avx2_fma_dispatched as dispatched;

@@ -10,7 +10,7 @@
 
 use rayon::prelude::*;
 
-use super::simd::{LANES, dispatched, max_of, sum_of};
+use super::simd::{dispatched, dot_of, max_of, sum_of};
 
 /// Elements per rayon task (a few L2-sized pieces of work per thread on a 2-core machine).
 const TASK_ELEMS: usize = 1 << 15;
@@ -89,15 +89,7 @@ dispatched! {
     /// `dx = y (g - sum(g y))` for each contiguous row of `len` values.
     fn rows_backward(y: &[f32], g: &[f32], dx: &mut [f32], len: usize) {
         for ((yr, gr), dr) in y.chunks_exact(len).zip(g.chunks_exact(len)).zip(dx.chunks_exact_mut(len)) {
-            let mut acc = [0.0f32; LANES];
-            let (yc, gc) = (yr.chunks_exact(LANES), gr.chunks_exact(LANES));
-            let tail: f32 = yc.remainder().iter().zip(gc.remainder()).map(|(a, b)| a * b).sum();
-            for (a, b) in yc.zip(gc) {
-                for j in 0..LANES {
-                    acc[j] += a[j] * b[j];
-                }
-            }
-            let dot = acc.iter().sum::<f32>() + tail;
+            let dot = dot_of(yr, gr);
             for ((o, &a), &b) in dr.iter_mut().zip(yr).zip(gr) {
                 *o = a * (b - dot);
             }
@@ -145,15 +137,7 @@ dispatched! {
     /// `g <- y (g - sum(g y))` for each contiguous row of `len` values, in place in `g`.
     pub(super) fn rows_backward_in_place(y: &[f32], g: &mut [f32], len: usize) {
         for (yr, gr) in y.chunks_exact(len).zip(g.chunks_exact_mut(len)) {
-            let mut acc = [0.0f32; LANES];
-            let (yc, gc) = (yr.chunks_exact(LANES), gr.chunks_exact(LANES));
-            let tail: f32 = yc.remainder().iter().zip(gc.remainder()).map(|(a, b)| a * b).sum();
-            for (a, b) in yc.zip(gc) {
-                for j in 0..LANES {
-                    acc[j] += a[j] * b[j];
-                }
-            }
-            let dot = acc.iter().sum::<f32>() + tail;
+            let dot = dot_of(yr, gr);
             for (o, &a) in gr.iter_mut().zip(yr) {
                 *o = a * (*o - dot);
             }
