@@ -22,7 +22,23 @@ const README_REQUEST: &str = r#"{
   "gripper": {"open": true},
   "instruction": "open the drawer"}"#;
 
-fn tiny_run() -> std::path::PathBuf {
+/// A scratch run folder, removed when dropped.
+struct RunDir(std::path::PathBuf);
+
+impl std::ops::Deref for RunDir {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl Drop for RunDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn tiny_run() -> RunDir {
     let dir = std::env::temp_dir().join(format!("tvve-cli-serve-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let config = ModelConfig::tiny();
@@ -37,7 +53,7 @@ fn tiny_run() -> std::path::PathBuf {
         total_steps: 0,
     };
     save(&dir, &model, b"unused", &state).unwrap();
-    dir
+    RunDir(dir)
 }
 
 fn post(addr: &str, path: &str, body: &str) -> (u16, serde_json::Value) {

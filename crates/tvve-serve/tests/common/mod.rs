@@ -31,8 +31,24 @@ pub fn tiny() -> ModelConfig {
     ModelConfig::tiny()
 }
 
+/// A scratch run folder, removed when dropped (after the server that reads it, declared later).
+pub struct RunDir(PathBuf);
+
+impl std::ops::Deref for RunDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for RunDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// Writes a run folder (per test process and name) with an untrained tiny model.
-pub fn run_dir(name: &str) -> PathBuf {
+pub fn run_dir(name: &str) -> RunDir {
     let dir = std::env::temp_dir().join(format!("tvve-serve-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -52,7 +68,7 @@ pub fn run_dir(name: &str) -> PathBuf {
     };
     // Serving reads only the weights; the optimizer file just has to exist.
     save(&dir, &model, b"not used by serve", &state).unwrap();
-    dir
+    RunDir(dir)
 }
 
 /// A server for `run` on a free loopback port.
