@@ -17,7 +17,7 @@ import sys
 CLASSES = [
     ("matmul (gemm)", r"gemm|matmul"),
     ("exp (softmax, CE)", r"expf|exp_|xflowf|softmax"),
-    ("erf (GELU)", r"erf"),
+    ("erf (GELU)", r"erf|gelu"),
     ("conv / deconv", r"conv"),
     ("reduction", r"reduce|sum_dim|max_dim|mean_dim|argmax|cumsum"),
     ("copy / reshape", r"memmove|memcpy|copy_|permute|transpose|gather|slice|cat_"),
