@@ -403,7 +403,9 @@ impl Tvve {
 
         let t = Instant::now();
         let out1 = self.mvt1.forward(self.mvt_input(&batch, &[&prep1]));
+        let ts = Instant::now();
         let (p1, heatmaps1) = search(out1.heatmaps, &cams1, config.search_grid)?;
+        timings.search = ms(ts);
         timings.mvt1 = ms(t);
 
         let t = Instant::now();
@@ -424,7 +426,9 @@ impl Tvve {
         let hm2 = self
             .head
             .stage2_heatmaps(&self.mvt2, features.clone(), stage1_point.clone());
+        let ts = Instant::now();
         let (p2, heatmaps2) = search(hm2, &cams2, config.search_grid)?;
+        timings.search += ms(ts);
         let centre_px = size as f64 / 2.0;
         let pixels: Vec<(f64, f64)> = cams2
             .iter()

@@ -214,6 +214,9 @@ pub struct StageTimings {
     pub stage2_render: f64,
     /// MVT-2, the head, the stage-2 search.
     pub mvt2_head: f64,
+    /// Of `mvt1` and `mvt2_head`: the two heatmap point searches (exact branch and bound, whose
+    /// cost grows as the heatmaps flatten: an untrained model's are nearly uniform).
+    pub search: f64,
 }
 
 /// The policy's action in the world frame.

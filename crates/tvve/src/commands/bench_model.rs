@@ -75,6 +75,7 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
             "mvep": part(|t| t.mvep),
             "stage2_render": part(|t| t.stage2_render),
             "mvt2_head": part(|t| t.mvt2_head),
+            "search_in_mvt1_mvt2_head": part(|t| t.search),
         });
         eprintln!(
             "bench model {}: {ms:.1} ms per step (median of {repeats}; min {:.1}), {} parameters, {:.2} GMACs",
