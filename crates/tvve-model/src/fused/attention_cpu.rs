@@ -133,13 +133,13 @@ fn check_inputs(dims: &AttentionDims, q: &[f32], k: &[f32], v: &[f32], mask: Opt
 }
 
 /// The attention output `[batch, s1, heads * dk]`, and with `keep_probs` the probabilities
-/// `[batch, heads, s1, s2]` that [`backward`] needs.
+/// `[batch, heads, s1, s2]` that [`backward`] needs (empty without).
 pub fn forward(
     dims: AttentionDims,
     (q, k, v): (&[f32], &[f32], &[f32]),
     mask: Option<Mask>,
     keep_probs: bool,
-) -> (Vec<f32>, Option<Vec<f32>>) {
+) -> (Vec<f32>, Vec<f32>) {
     check_inputs(&dims, q, k, v, mask);
     let (d, dk, s1, s2) = (dims.d(), dims.dk, dims.s1, dims.s2);
     let out_len = dims.batch * s1 * d;
@@ -175,10 +175,12 @@ pub fn forward(
     (0..dims.batch * dims.heads)
         .into_par_iter()
         .for_each_init(Vec::new, |scratch, t| task(t, scratch));
-    // SAFETY: the tasks covered every (sample, head): all of `out`, and all of `probs` if kept.
-    let out = unsafe { filled(out, out_len) };
-    let probs = keep_probs.then(|| unsafe { filled(probs, probs_len) });
-    (out, probs)
+    // SAFETY: the tasks covered every (sample, head): all of `out`, and all of `probs` if kept
+    // (otherwise it stays empty).
+    unsafe {
+        let probs_len = if keep_probs { probs_len } else { 0 };
+        (filled(out, out_len), filled(probs, probs_len))
+    }
 }
 
 /// The gradients `(dq, dk, dv)` of [`forward`] from its inputs, its probabilities `p` and the

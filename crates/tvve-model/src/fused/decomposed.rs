@@ -147,7 +147,8 @@ pub(super) fn decomposed_attention_backward<B: FusedOps>(
     let dv = B::float_matmul(B::float_swap_dims(p.clone(), 2, 3), g.clone());
     let dp = B::float_matmul(g, B::float_swap_dims(v, 2, 3));
     let ds = B::fused_softmax_backward(p, dp, 3);
-    let ds = B::float_mask_fill(ds.clone(), expand_mask::<B>(mask, &ds), 0.0.into());
+    let mask = expand_mask::<B>(mask, &ds);
+    let ds = B::float_mask_fill(ds, mask, 0.0.into());
     let ds = B::float_mul_scalar(ds, (1.0 / (dk as f64).sqrt()).into());
     let dq = B::float_matmul(ds.clone(), k);
     let dkey = B::float_matmul(B::float_swap_dims(ds, 2, 3), q);

@@ -106,22 +106,36 @@ impl AttentionCall {
         })
     }
 
-    /// Output and (with `keep_probs`) probabilities as tensors.
-    fn forward(&self, keep_probs: bool) -> (FlexTensor, Option<FlexTensor>) {
-        let (out, probs) =
-            attention_cpu::forward(self.dims, self.operands(), self.mask(), keep_probs);
-        let AttentionDims {
-            batch,
-            s1,
-            s2,
-            heads,
-            dk,
-        } = self.dims;
+    fn output_shape(&self) -> [usize; 3] {
+        let d = &self.dims;
+        [d.batch, d.s1, d.heads * d.dk]
+    }
+
+    /// The output (inference: the probabilities are not kept).
+    fn output(&self) -> FlexTensor {
+        let (out, _) = attention_cpu::forward(self.dims, self.operands(), self.mask(), false);
+        FlexTensor::from_data(TensorData::new(out, self.output_shape()))
+    }
+
+    /// The output and the probabilities `[batch, heads, s1, s2]` (training).
+    fn output_and_probs(&self) -> (FlexTensor, FlexTensor) {
+        let (out, probs) = attention_cpu::forward(self.dims, self.operands(), self.mask(), true);
+        let d = &self.dims;
         (
-            FlexTensor::from_data(TensorData::new(out, [batch, s1, heads * dk])),
-            probs.map(|p| FlexTensor::from_data(TensorData::new(p, [batch, heads, s1, s2]))),
+            FlexTensor::from_data(TensorData::new(out, self.output_shape())),
+            FlexTensor::from_data(TensorData::new(probs, [d.batch, d.heads, d.s1, d.s2])),
         )
     }
+}
+
+/// `(d_in, d_out)` of a linear layer the kernel takes: a `[d_in, d_out]` weight, neither empty,
+/// matching the last axis of `x`.
+fn linear_dims(xs: &burn::tensor::Shape, ws: &burn::tensor::Shape) -> Option<(usize, usize)> {
+    let fits = ws.num_dims() == 2
+        && xs.num_dims() >= 1
+        && xs[xs.num_dims() - 1] == ws[0]
+        && ws[0] * ws[1] > 0;
+    fits.then(|| (ws[0], ws[1]))
 }
 
 /// The output shape of a linear layer: `x`'s with the last axis `d_out` wide.
@@ -135,30 +149,25 @@ fn with_last(shape: &burn::tensor::Shape, d_out: usize) -> Vec<usize> {
 
 impl FusedOps for Flex {
     fn fused_linear(x: FlexTensor, w: FlexTensor, b: FlexTensor) -> FlexTensor {
-        let (xs, ws) = (x.shape(), w.shape());
-        let fits = ws.num_dims() == 2
-            && xs.num_dims() >= 1
-            && xs[xs.num_dims() - 1] == ws[0]
-            && ws[0] * ws[1] > 0
-            && b.shape().num_elements() == ws[1];
-        let operands = (
-            contiguous_f32(x.clone()),
-            contiguous_f32(w.clone()),
-            contiguous_f32(b.clone()),
-        );
-        match (fits, operands) {
-            (true, (Some((x, rx)), Some((w, rw)), Some((b, rb)))) => {
-                let y = linear_cpu::forward(
-                    &x.storage::<f32>()[rx],
-                    &w.storage::<f32>()[rw],
-                    Some(&b.storage::<f32>()[rb]),
-                    ws[0],
-                    ws[1],
-                );
-                FlexTensor::from_data(TensorData::new(y, with_last(&xs, ws[1])))
-            }
-            _ => <Self as ModuleOps<Self>>::linear(x, w, Some(b)),
+        let xs = x.shape();
+        if let Some((d_in, d_out)) = linear_dims(&xs, &w.shape())
+            && b.shape().num_elements() == d_out
+            && let (Some((xc, rx)), Some((wc, rw)), Some((bc, rb))) = (
+                contiguous_f32(x.clone()),
+                contiguous_f32(w.clone()),
+                contiguous_f32(b.clone()),
+            )
+        {
+            let y = linear_cpu::forward(
+                &xc.storage::<f32>()[rx],
+                &wc.storage::<f32>()[rw],
+                &bc.storage::<f32>()[rb],
+                d_in,
+                d_out,
+            );
+            return FlexTensor::from_data(TensorData::new(y, with_last(&xs, d_out)));
         }
+        <Self as ModuleOps<Self>>::linear(x, w, Some(b))
     }
 
     fn fused_linear_backward(
@@ -167,36 +176,26 @@ impl FusedOps for Flex {
         g: FlexTensor,
     ) -> (FlexTensor, FlexTensor, FlexTensor) {
         let (xs, ws) = (x.shape(), w.shape());
-        let fits = ws.num_dims() == 2
-            && xs.num_dims() >= 1
-            && xs[xs.num_dims() - 1] == ws[0]
-            && ws[0] * ws[1] > 0
-            && g.shape().to_vec() == with_last(&xs, ws[1]);
-        match (
-            fits,
-            contiguous_f32(x.clone()),
-            contiguous_f32(w.clone()),
-            contiguous_f32(g.clone()),
-        ) {
-            (true, Some((xc, rx)), Some((wc, rw)), Some((gc, rg))) => {
-                let (dx, dw, db) = linear_cpu::backward(
-                    &xc.storage::<f32>()[rx],
-                    &wc.storage::<f32>()[rw],
-                    &gc.storage::<f32>()[rg],
-                    ws[0],
-                    ws[1],
-                );
-                let tensor = |v, shape: burn::tensor::Shape| {
-                    FlexTensor::from_data(TensorData::new(v, shape))
-                };
-                (
-                    tensor(dx, xs),
-                    tensor(dw, ws.clone()),
-                    tensor(db, [ws[1]].into()),
-                )
-            }
-            _ => decomposed_linear_backward::<Self>(x, w, g),
+        if let Some((d_in, d_out)) = linear_dims(&xs, &ws)
+            && g.shape().to_vec() == with_last(&xs, d_out)
+            && let (Some((xc, rx)), Some((wc, rw)), Some((gc, rg))) = (
+                contiguous_f32(x.clone()),
+                contiguous_f32(w.clone()),
+                contiguous_f32(g.clone()),
+            )
+        {
+            let (dx, dw, db) = linear_cpu::backward(
+                &xc.storage::<f32>()[rx],
+                &wc.storage::<f32>()[rw],
+                &gc.storage::<f32>()[rg],
+                d_in,
+                d_out,
+            );
+            let tensor =
+                |v, shape: burn::tensor::Shape| FlexTensor::from_data(TensorData::new(v, shape));
+            return (tensor(dx, xs), tensor(dw, ws), tensor(db, [d_out].into()));
         }
+        decomposed_linear_backward::<Self>(x, w, g)
     }
 
     fn fused_attention(
@@ -207,7 +206,7 @@ impl FusedOps for Flex {
         heads: usize,
     ) -> FlexTensor {
         match AttentionCall::new(&q, &k, &v, &mask, heads) {
-            Some(call) => call.forward(false).0,
+            Some(call) => call.output(),
             None => decomposed_attention::<Self>(q, k, v, mask, heads).0,
         }
     }
@@ -220,10 +219,7 @@ impl FusedOps for Flex {
         heads: usize,
     ) -> (FlexTensor, FlexTensor) {
         match AttentionCall::new(&q, &k, &v, &mask, heads) {
-            Some(call) => match call.forward(true) {
-                (out, Some(probs)) => (out, probs),
-                (_, None) => unreachable!("the kernel keeps the probabilities when asked"),
-            },
+            Some(call) => call.output_and_probs(),
             None => decomposed_attention::<Self>(q, k, v, mask, heads),
         }
     }

@@ -19,30 +19,22 @@ fn how(m: usize, n: usize, k: usize, accumulate: bool) -> Product {
     }
 }
 
-/// `x W (+ b)` for `x: [rows, d_in]` and `W: [d_in, d_out]`, row-major.
-pub fn forward(x: &[f32], w: &[f32], bias: Option<&[f32]>, d_in: usize, d_out: usize) -> Vec<f32> {
+/// `x W + b` for `x: [rows, d_in]`, `W: [d_in, d_out]` (row-major) and `b: [d_out]`.
+pub fn forward(x: &[f32], w: &[f32], b: &[f32], d_in: usize, d_out: usize) -> Vec<f32> {
     assert!(d_in > 0 && d_out > 0, "linear: empty feature axis");
     assert_eq!(x.len() % d_in, 0, "linear: input size");
     assert_eq!(w.len(), d_in * d_out, "linear: weight size");
+    assert_eq!(b.len(), d_out, "linear: bias size");
     let rows = x.len() / d_in;
-    let len = rows * d_out;
-    let mut out = match bias {
-        Some(b) => {
-            assert_eq!(b.len(), d_out, "linear: bias size");
-            let mut out = Vec::with_capacity(len);
-            for _ in 0..rows {
-                out.extend_from_slice(b);
-            }
-            out
-        }
-        None => uninit(len),
-    };
+    let mut out = Vec::with_capacity(rows * d_out);
+    for _ in 0..rows {
+        out.extend_from_slice(b);
+    }
     if rows == 0 {
         return out;
     }
-    // SAFETY: `x` is `[rows, d_in]`, `w` `[d_in, d_out]` and `out` has room for
-    // `[rows, d_out]`; with a bias it holds it in every row (initialised) and is accumulated
-    // onto, without one the product writes every element before `filled`.
+    // SAFETY: `x` is `[rows, d_in]`, `w` `[d_in, d_out]`, and `out` is `[rows, d_out]`, every
+    // row holding the bias, which the product accumulates onto.
     unsafe {
         product(
             (rows, d_out, d_in),
@@ -50,10 +42,10 @@ pub fn forward(x: &[f32], w: &[f32], bias: Option<&[f32]>, d_in: usize, d_out: u
             d_out,
             Strided::rows(x, 0, d_in),
             Strided::rows(w, 0, d_out),
-            how(rows, d_out, d_in, bias.is_some()),
+            how(rows, d_out, d_in, true),
         );
-        filled(out, len)
     }
+    out
 }
 
 /// The gradients `(dx, dW, db)` of [`forward`] from its input `x`, weight `w` and the output
