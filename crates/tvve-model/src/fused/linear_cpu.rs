@@ -1,22 +1,77 @@
-//! The CPU kernel behind [`super::Linear`] on the `flex` backend: `y = x W + b` as one `gemm`
-//! over all rows, the bias written first and accumulated onto, so no output is zeroed, copied
-//! or added to afterwards (burn's linear: a zeroed product buffer, its re-aligned copy, then a
-//! broadcast add); and the backward's three gradients, the products reading `W^T` and `x^T`
-//! as strided views instead of transposed copies.
+//! The CPU kernel behind [`super::Linear`] on the `flex` backend: `y = x W + b` with the bias
+//! written first and the product accumulated onto it, so no output is zeroed, copied or added
+//! to afterwards (burn's linear: a zeroed product buffer, its re-aligned copy, then a broadcast
+//! add); and the backward's three gradients, the products reading `W^T` and `x^T` as strided
+//! views instead of transposed copies.
+//!
+//! Large products run as one rayon task per block of rows, each writing its bias rows and
+//! running a single-threaded `gemm` on them, so the bias pass is threaded too (it was the
+//! main thread's alone, ~1 % of a training step in `perf`) and the threads meet once per
+//! product instead of inside `gemm`. Blocks have a fixed size for a given shape, so the result
+//! does not depend on the number of threads.
 
-use super::gemm::{Product, Strided, filled, product, uninit};
+use rayon::prelude::*;
 
-/// Products of at least this many multiply-adds are split over rayon's threads (burn-flex's
-/// threshold for the same choice).
+use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
+
+/// Products of at least this many multiply-adds are threaded (burn-flex's threshold for the
+/// same choice).
 const PARALLEL_MACS: usize = 192 * 192 * 192;
 
-/// One product of `m x k` by `k x n`, threaded when it is large.
-fn how(m: usize, n: usize, k: usize, accumulate: bool) -> Product {
-    Product {
-        scale: 1.0,
-        accumulate,
-        parallel: m.saturating_mul(n).saturating_mul(k) >= PARALLEL_MACS,
+/// Multiply-adds a row block aims at: a few blocks per thread for the `small` model's layers,
+/// each still tall enough for `gemm`'s 16-row microkernel.
+const BLOCK_MACS: usize = 1 << 22;
+
+/// Rows per task for a product of `rows x k` by `k x n`: a multiple of 16, at least 64.
+fn block_rows(k: usize, n: usize) -> usize {
+    (BLOCK_MACS / (k * n).max(1))
+        .clamp(64, 1 << 20)
+        .next_multiple_of(16)
+}
+
+/// `dst[rows x n] = bias + a[rows x k] b[k x n]` (`bias` one row of `n`, repeated; none: no
+/// bias) with `a` row-major (row stride `k`), split into row blocks over rayon's threads when
+/// the product is large, each block writing its bias rows first. `b` makes the right operand
+/// (a closure over its slice, since the raw view is not shared across threads).
+///
+/// # Safety
+/// `dst` must be valid for writes of `rows x n` elements (it need not be initialised), `a`
+/// hold `rows x k` elements and `b` be a valid `k x n` operand.
+unsafe fn row_blocked(
+    (rows, n, k): (usize, usize, usize),
+    dst: *mut f32,
+    a: &[f32],
+    b: impl Fn() -> Strided + Sync,
+    bias: Option<&[f32]>,
+) {
+    let macs = rows.saturating_mul(n).saturating_mul(k);
+    let per = block_rows(k, n);
+    // SAFETY (of the closure's body): rows `r0..r1` of `dst` are valid for writes, and `bias`
+    // (when given) is written into each of them before the product accumulates onto it.
+    let block = |d: *mut f32, r0: usize, r1: usize, parallel: bool| unsafe {
+        if let Some(bias) = bias {
+            for r in 0..r1 - r0 {
+                std::ptr::copy_nonoverlapping(bias.as_ptr(), d.add(r * n), n);
+            }
+        }
+        let how = Product {
+            scale: 1.0,
+            accumulate: bias.is_some(),
+            parallel,
+        };
+        product((r1 - r0, n, k), d, n, Strided::rows(a, r0 * k, k), b(), how);
+    };
+    if macs < PARALLEL_MACS || rows <= per {
+        // One block: `gemm` may still thread it across its columns.
+        block(dst, 0, rows, macs >= PARALLEL_MACS);
+        return;
     }
+    let out = SharedOut(dst);
+    (0..rows.div_ceil(per)).into_par_iter().for_each(|i| {
+        let (r0, r1) = (i * per, ((i + 1) * per).min(rows));
+        // Block `i` owns rows `r0..r1` of the destination.
+        block(out.at(r0 * n), r0, r1, false);
+    });
 }
 
 /// `x W + b` for `x: [rows, d_in]`, `W: [d_in, d_out]` (row-major) and `b: [d_out]`.
@@ -26,26 +81,48 @@ pub fn forward(x: &[f32], w: &[f32], b: &[f32], d_in: usize, d_out: usize) -> Ve
     assert_eq!(w.len(), d_in * d_out, "linear: weight size");
     assert_eq!(b.len(), d_out, "linear: bias size");
     let rows = x.len() / d_in;
-    let mut out = Vec::with_capacity(rows * d_out);
-    for _ in 0..rows {
-        out.extend_from_slice(b);
-    }
+    let mut out = uninit(rows * d_out);
     if rows == 0 {
         return out;
     }
-    // SAFETY: `x` is `[rows, d_in]`, `w` `[d_in, d_out]`, and `out` is `[rows, d_out]`, every
-    // row holding the bias, which the product accumulates onto.
+    // SAFETY: `x` is `[rows, d_in]`, `w` `[d_in, d_out]`, and `out` has room for
+    // `[rows, d_out]`, every element of which the bias and the product write.
     unsafe {
-        product(
+        row_blocked(
             (rows, d_out, d_in),
             out.as_mut_ptr(),
-            d_out,
-            Strided::rows(x, 0, d_in),
-            Strided::rows(w, 0, d_out),
-            how(rows, d_out, d_in, true),
+            x,
+            || Strided::rows(w, 0, d_out),
+            Some(b),
         );
+        filled(out, rows * d_out)
     }
-    out
+}
+
+/// Column sums of `g: [rows, n]` (the bias gradient), threaded over fixed row blocks and
+/// summed in block order, so the result does not depend on the number of threads.
+fn column_sums(g: &[f32], n: usize) -> Vec<f32> {
+    const BLOCK_ELEMS: usize = 1 << 16;
+    let per = (BLOCK_ELEMS / n).max(1) * n;
+    let partials: Vec<Vec<f32>> = g
+        .par_chunks(per)
+        .map(|block| {
+            let mut s = vec![0.0f32; n];
+            for row in block.chunks_exact(n) {
+                for (a, &v) in s.iter_mut().zip(row) {
+                    *a += v;
+                }
+            }
+            s
+        })
+        .collect();
+    let mut sums = vec![0.0f32; n];
+    for p in partials {
+        for (a, v) in sums.iter_mut().zip(p) {
+            *a += v;
+        }
+    }
+    sums
 }
 
 /// The gradients `(dx, dW, db)` of [`forward`] from its input `x`, weight `w` and the output
@@ -62,26 +139,24 @@ pub fn backward(
     let rows = x.len() / d_in;
     assert_eq!(x.len(), rows * d_in, "linear backward: input size");
     assert_eq!(g.len(), rows * d_out, "linear backward: gradient size");
-    let mut db = vec![0.0f32; d_out];
-    for row in g.chunks_exact(d_out) {
-        for (a, &v) in db.iter_mut().zip(row) {
-            *a += v;
-        }
-    }
+    let db = column_sums(g, d_out);
     if rows == 0 {
         return (Vec::new(), vec![0.0; d_in * d_out], db);
     }
     let (mut dx, mut dw) = (uninit(rows * d_in), uninit(d_in * d_out));
+    let wide = d_in
+        .saturating_mul(d_out)
+        .saturating_mul(rows)
+        .ge(&PARALLEL_MACS);
     // SAFETY: `g` is `[rows, d_out]`, `W^T` is read from `w` as `[d_out, d_in]`, `x^T` from `x`
     // as `[d_in, rows]`; each product writes every element of its destination.
     unsafe {
-        product(
+        row_blocked(
             (rows, d_in, d_out),
             dx.as_mut_ptr(),
-            d_in,
-            Strided::rows(g, 0, d_out),
-            Strided::transposed(w, 0, d_out),
-            how(rows, d_in, d_out, false),
+            g,
+            || Strided::transposed(w, 0, d_out),
+            None,
         );
         product(
             (d_in, d_out, rows),
@@ -89,7 +164,11 @@ pub fn backward(
             d_out,
             Strided::transposed(x, 0, d_in),
             Strided::rows(g, 0, d_out),
-            how(d_in, d_out, rows, false),
+            Product {
+                scale: 1.0,
+                accumulate: false,
+                parallel: wide,
+            },
         );
         (filled(dx, rows * d_in), filled(dw, d_in * d_out), db)
     }
