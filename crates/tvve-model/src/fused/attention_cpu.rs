@@ -15,7 +15,7 @@
 use rayon::prelude::*;
 
 use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
-use super::softmax_cpu::{rows_backward_in_place, rows_in_place};
+use super::softmax_cpu::{rows_backward_in_place, rows_exp_in_place, rows_in_place};
 
 /// The score given to masked (query, key) pairs before the softmax (burn-nn's `min_float`).
 pub const MASKED_SCORE: f32 = -1.0e4;
@@ -90,19 +90,19 @@ fn fill_masked(dims: &AttentionDims, b: usize, block: &mut [f32], mask: Option<M
     }
 }
 
-/// One head's probabilities `P = softmax(scale Q K^T)` with masked pairs at [`MASKED_SCORE`],
-/// written to `p` (`s1 * s2` elements, may be uninitialised before).
+/// One head's masked scores `scale Q K^T` (masked pairs at [`MASKED_SCORE`]), written to `p`
+/// (`s1 * s2` elements, may be uninitialised before).
 ///
 /// # Safety
 /// `q`, `k` are `[batch, s, d]` buffers of `dims`; `p` is valid for `s1 * s2` writes and no
 /// other thread touches it.
-unsafe fn head_probs<'p>(
+unsafe fn head_scores<'p>(
     dims: &AttentionDims,
     (b, h): (usize, usize),
     (q, k): (&[f32], &[f32]),
     mask: Option<Mask>,
     p: *mut f32,
-) -> &'p [f32] {
+) -> &'p mut [f32] {
     let (d, dk, s1, s2) = (dims.d(), dims.dk, dims.s1, dims.s2);
     let qh = Strided::rows(q, b * s1 * d + h * dk, d);
     let kt = Strided::transposed(k, b * s2 * d + h * dk, d);
@@ -113,7 +113,6 @@ unsafe fn head_probs<'p>(
         std::slice::from_raw_parts_mut(p, dims.scores())
     };
     fill_masked(dims, b, scores, mask, MASKED_SCORE);
-    rows_in_place(scores, s2);
     scores
 }
 
@@ -148,7 +147,10 @@ pub fn forward(
     let probs_len = dims.batch * dims.heads * dims.scores();
     let mut probs = uninit(if keep_probs { probs_len } else { 0 });
     let probs_ptr = SharedOut(probs.as_mut_ptr());
-    let task = |t: usize, scratch: &mut Vec<f32>| {
+    // Training keeps `P` normalised for the backward. Inference leaves the exponentials
+    // unnormalised and scales the head's `dk`-wide output rows by `1 / sum` afterwards, one
+    // pass over `s1 * dk` values instead of `s1 * s2`.
+    let task = |t: usize, (scratch, inv): &mut (Vec<f32>, Vec<f32>)| {
         let (b, h) = (t / dims.heads, t % dims.heads);
         let p = if keep_probs {
             // Task `t` owns the `t`-th score block of `probs`.
@@ -157,24 +159,39 @@ pub fn forward(
             scratch.reserve(dims.scores());
             scratch.as_mut_ptr()
         };
+        let at = b * s1 * d + h * dk;
         // SAFETY: `p` is valid for one score block, this task's own; the inputs were
-        // size-checked above. Task `t` then writes only head `h`'s columns of sample `b`'s
-        // rows of `out`.
+        // size-checked above. Task `t` then writes (and rescales) only head `h`'s columns of
+        // sample `b`'s rows of `out`.
         unsafe {
-            let p = head_probs(&dims, (b, h), (q, k), mask, p);
+            let scores = head_scores(&dims, (b, h), (q, k), mask, p);
+            if keep_probs {
+                rows_in_place(scores, s2);
+            } else {
+                inv.resize(s1, 0.0);
+                rows_exp_in_place(scores, s2, inv);
+            }
             product(
                 (s1, dk, s2),
-                out_ptr.at(b * s1 * d + h * dk),
+                out_ptr.at(at),
                 d,
-                Strided::rows(p, 0, s2),
+                Strided::rows(scores, 0, s2),
                 Strided::rows(v, b * s2 * d + h * dk, d),
                 Product::scaled(1.0),
             );
+            if !keep_probs {
+                for (i, &w) in inv.iter().enumerate() {
+                    let row = std::slice::from_raw_parts_mut(out_ptr.at(at + i * d), dk);
+                    for o in row {
+                        *o *= w;
+                    }
+                }
+            }
         }
     };
     (0..dims.batch * dims.heads)
         .into_par_iter()
-        .for_each_init(Vec::new, |scratch, t| task(t, scratch));
+        .for_each_init(|| (Vec::new(), Vec::new()), |scratch, t| task(t, scratch));
     // SAFETY: the tasks covered every (sample, head): all of `out`, and all of `probs` if kept
     // (otherwise it stays empty).
     unsafe {
@@ -360,8 +377,8 @@ mod tests {
         t.into_data().try_to_vec::<f32>().unwrap()
     }
 
-    /// The standard-op bodies (what the Vulkan backend runs) agree with the kernel, forward,
-    /// probabilities and backward.
+    /// The standard-op bodies (what the Vulkan backend runs) agree with the kernel, forward
+    /// (with and without the probabilities kept), probabilities and backward.
     #[test]
     fn the_decomposed_bodies_match_the_kernel() {
         let mut rng = tvve_geom::SeededRng::new(9);
@@ -390,8 +407,12 @@ mod tests {
                 <Flex as FusedOps>::fused_attention_with_probs(qt, kt, vt, mask.clone(), heads);
             let (qt, kt, vt) = inputs();
             let (out_d, p_d) = decomposed_attention::<Flex>(qt, kt, vt, mask.clone(), heads);
-            let (p_k, p_d) = (values(p_k), values(p_d));
-            close(&values(out_k), &values(out_d), 1e-5, "output");
+            let (qt, kt, vt) = inputs();
+            // The inference path (no probabilities kept) normalises the output rows instead.
+            let out_i = <Flex as FusedOps>::fused_attention(qt, kt, vt, mask.clone(), heads);
+            let (p_k, p_d, out_d) = (values(p_k), values(p_d), values(out_d));
+            close(&values(out_k), &out_d, 1e-5, "output");
+            close(&values(out_i), &out_d, 1e-5, "inference output");
             close(&p_k, &p_d, 1e-6, "probabilities");
             let (qt, kt, vt) = inputs();
             let p = FlexTensor::from_data(TensorData::new(p_k, [b, heads, s1, s2]));

@@ -17,6 +17,9 @@ const TASK_ELEMS: usize = 1 << 15;
 
 /// `exp(x)` to about 2 ulp for `x` in [-87.3, 88.7], 0 below, `f32::MAX`-ish above: the
 /// Cephes single-precision polynomial after reducing `x = n ln 2 + r`, `|r| <= ln 2 / 2`.
+/// The polynomial and the reduction are fused multiply-adds (`mul_add`): one instruction each
+/// on the AVX2+FMA path, and the same single rounding in the portable one (which computes
+/// them exactly in software), so both paths still agree bit for bit.
 #[inline(always)]
 pub fn exp_f32(x: f32) -> f32 {
     const LOG2E: f32 = std::f32::consts::LOG2_E;
@@ -27,27 +30,37 @@ pub fn exp_f32(x: f32) -> f32 {
     const ROUND: f32 = 12_582_912.0;
     let clamped = if x > 88.7 { 88.7 } else { x };
     let clamped = if clamped < -87.3 { -87.3 } else { clamped };
-    let shifted = clamped * LOG2E + ROUND;
+    let shifted = clamped.mul_add(LOG2E, ROUND);
     let n = shifted - ROUND;
     let k = (shifted.to_bits() as i32).wrapping_sub(ROUND.to_bits() as i32);
-    let r = clamped - n * LN2_HI - n * LN2_LO;
-    let p = ((((1.987_569_2e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
-        + 0.166_666_65)
-        * r
-        + 0.5;
-    let e = (p * r * r + r + 1.0) * f32::from_bits(((k + 127) << 23) as u32);
+    let r = (-n).mul_add(LN2_LO, (-n).mul_add(LN2_HI, clamped));
+    let p = 1.987_569_2e-4f32.mul_add(r, 1.398_199_9e-3);
+    let p = p.mul_add(r, 8.333_452e-3);
+    let p = p.mul_add(r, 4.166_579_6e-2);
+    let p = p.mul_add(r, 0.166_666_65);
+    let p = p.mul_add(r, 0.5);
+    let e = (p * r).mul_add(r, r + 1.0) * f32::from_bits(((k + 127) << 23) as u32);
     if x < -87.3 { 0.0 } else { e }
+}
+
+/// `row <- exp(row - max(row))`, returning the sum of the new values. Two simple passes
+/// (exponentials, then [`sum_of`]): written as one loop with lane accumulators, the compiler
+/// no longer vectorised the exponential (`perf`: 15 % of a `small` inference step, from 8.5 %).
+#[inline(always)]
+fn exp_shifted_sum(row: &mut [f32]) -> f32 {
+    let m = max_of(row);
+    for v in row.iter_mut() {
+        *v = exp_f32(*v - m);
+    }
+    sum_of(row)
 }
 
 dispatched! {
     /// Softmax of each contiguous row of `len` values.
     fn rows_forward(x: &[f32], y: &mut [f32], len: usize) {
         for (xr, yr) in x.chunks_exact(len).zip(y.chunks_exact_mut(len)) {
-            let m = max_of(xr);
-            for (o, &v) in yr.iter_mut().zip(xr) {
-                *o = exp_f32(v - m);
-            }
-            let inv = 1.0 / sum_of(yr);
+            yr.copy_from_slice(xr);
+            let inv = 1.0 / exp_shifted_sum(yr);
             for o in yr.iter_mut() {
                 *o *= inv;
             }
@@ -121,14 +134,21 @@ dispatched! {
     /// Softmax of each contiguous row of `len` values, in place (the attention kernel's scores).
     pub(super) fn rows_in_place(s: &mut [f32], len: usize) {
         for row in s.chunks_exact_mut(len) {
-            let m = max_of(row);
-            for v in row.iter_mut() {
-                *v = exp_f32(*v - m);
-            }
-            let inv = 1.0 / sum_of(row);
+            let inv = 1.0 / exp_shifted_sum(row);
             for v in row.iter_mut() {
                 *v *= inv;
             }
+        }
+    }
+}
+
+dispatched! {
+    /// The unnormalised softmax of each contiguous row of `len` values, in place, with
+    /// `1 / sum` of each row in `inv`: the attention kernel's inference path scales its
+    /// `dk`-wide output rows by `inv` instead of its `s2`-wide score rows.
+    pub(super) fn rows_exp_in_place(s: &mut [f32], len: usize, inv: &mut [f32]) {
+        for (row, i) in s.chunks_exact_mut(len).zip(inv.iter_mut()) {
+            *i = 1.0 / exp_shifted_sum(row);
         }
     }
 }
