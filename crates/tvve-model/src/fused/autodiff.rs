@@ -135,6 +135,52 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
         }
     }
 
+    fn fused_conv2d(
+        x: FloatTensor<Self>,
+        weight: FloatTensor<Self>,
+        bias: FloatTensor<Self>,
+        stride: usize,
+        padding: usize,
+    ) -> FloatTensor<Self> {
+        #[derive(Debug)]
+        struct ConvOp;
+
+        /// The input, weight and bias, the stride and the padding.
+        type ConvState<B> = ([FloatTensor<B>; 3], (usize, usize));
+
+        impl<B: FusedOps> Backward<B, 3> for ConvOp {
+            type State = ConvState<B>;
+
+            fn backward(
+                self,
+                ops: Ops<Self::State, 3>,
+                grads: &mut Gradients,
+                _checkpointer: &mut Checkpointer,
+            ) {
+                // An untracked input (rendered images) needs no gradient: skip `W^T g`.
+                let need_dx = ops.parents[0].is_some();
+                let g = grads.consume::<B>(&ops.node);
+                let ([x, w, b], (stride, padding)) = ops.state;
+                let (dx, dw, db) = B::fused_conv2d_backward(x, w, b, g, stride, padding, need_dx);
+                register!(grads, ops.parents, [dx, dw, db]);
+            }
+        }
+
+        let nodes = [x.node(), weight.node(), bias.node()];
+        let (x, w, b) = (
+            x.into_primitive(),
+            weight.into_primitive(),
+            bias.into_primitive(),
+        );
+        match ConvOp.prepare::<C>(nodes).compute_bound().stateful() {
+            OpsKind::Tracked(prep) => {
+                let y = B::fused_conv2d(x.clone(), w.clone(), b.clone(), stride, padding);
+                prep.finish(([x, w, b], (stride, padding)), y)
+            }
+            OpsKind::UnTracked(prep) => prep.finish(B::fused_conv2d(x, w, b, stride, padding)),
+        }
+    }
+
     fn fused_layer_norm(
         x: FloatTensor<Self>,
         gamma: FloatTensor<Self>,

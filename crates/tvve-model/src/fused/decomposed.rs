@@ -171,3 +171,17 @@ pub(super) fn decomposed_linear_backward<B: Backend>(
         <B as ModuleOps<B>>::linear_bias_backward(g),
     )
 }
+
+/// [`super::FusedOps::fused_conv2d_backward`] from the backend's own convolution backwards.
+pub(super) fn decomposed_conv2d_backward<B: Backend>(
+    x: FloatTensor<B>,
+    weight: FloatTensor<B>,
+    bias: FloatTensor<B>,
+    g: FloatTensor<B>,
+    options: burn::tensor::ops::ConvOptions<2>,
+) -> (FloatTensor<B>, FloatTensor<B>, FloatTensor<B>) {
+    let dx = B::conv2d_x_backward(x.clone(), weight.clone(), g.clone(), options.clone());
+    let dweight = B::conv2d_weight_backward(x.clone(), weight, g.clone(), options);
+    let dbias = B::conv2d_bias_backward(x, bias, g);
+    (dx, dweight, dbias)
+}

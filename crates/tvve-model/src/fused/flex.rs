@@ -8,11 +8,13 @@ use burn::backend::{Flex, TensorMetadata};
 use burn::tensor::{BoolStore, DType, TensorData};
 
 use super::attention_cpu::{self, AttentionDims, Mask};
+use super::conv_cpu::{self, ConvDims};
 use super::decomposed::{
-    decomposed_attention, decomposed_attention_backward, decomposed_gelu_backward,
-    decomposed_layer_norm, decomposed_layer_norm_backward, decomposed_linear_backward,
+    decomposed_attention, decomposed_attention_backward, decomposed_conv2d_backward,
+    decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
+    decomposed_linear_backward,
 };
-use super::{FusedOps, gelu_cpu, layer_norm_cpu, linear_cpu, softmax_cpu};
+use super::{FusedOps, conv_options, gelu_cpu, layer_norm_cpu, linear_cpu, softmax_cpu};
 
 /// `[outer, len, inner]` around axis `dim` of `shape`.
 fn around_axis(shape: &[usize], dim: usize) -> (usize, usize) {
@@ -147,6 +149,30 @@ fn with_last(shape: &burn::tensor::Shape, d_out: usize) -> Vec<usize> {
     dims
 }
 
+/// The kernel's sizes for `x: [batch, c_in, h, w]` and `weight: [c_out, c_in, kh, kw]`, if it
+/// takes them (non-empty, matching channels, a kernel that fits the padded input).
+fn conv_dims(
+    x: &burn::tensor::Shape,
+    w: &burn::tensor::Shape,
+    stride: usize,
+    pad: usize,
+) -> Option<ConvDims> {
+    let ([batch, c_in, h, wd], [c_out, c_w, kh, kw]) = (x.dims::<4>(), w.dims::<4>());
+    let d = ConvDims {
+        batch,
+        c_in,
+        h,
+        w: wd,
+        c_out,
+        kh,
+        kw,
+        stride,
+        pad,
+    };
+    let sizes = [batch, c_in, h, wd, c_out];
+    (c_w == c_in && sizes.iter().all(|&n| n > 0) && d.output().is_some()).then_some(d)
+}
+
 impl FusedOps for Flex {
     fn fused_linear(x: FlexTensor, w: FlexTensor, b: FlexTensor) -> FlexTensor {
         let xs = x.shape();
@@ -196,6 +222,71 @@ impl FusedOps for Flex {
             return (tensor(dx, xs), tensor(dw, ws), tensor(db, [d_out].into()));
         }
         decomposed_linear_backward::<Self>(x, w, g)
+    }
+
+    fn fused_conv2d(
+        x: FlexTensor,
+        w: FlexTensor,
+        b: FlexTensor,
+        stride: usize,
+        padding: usize,
+    ) -> FlexTensor {
+        if let Some(d) = conv_dims(&x.shape(), &w.shape(), stride, padding)
+            && b.shape().num_elements() == d.c_out
+            && let (Some((xc, rx)), Some((wc, rw)), Some((bc, rb))) = (
+                contiguous_f32(x.clone()),
+                contiguous_f32(w.clone()),
+                contiguous_f32(b.clone()),
+            )
+            && let Some((ho, wo)) = d.output()
+        {
+            let y = conv_cpu::forward(
+                &d,
+                &xc.storage::<f32>()[rx],
+                &wc.storage::<f32>()[rw],
+                &bc.storage::<f32>()[rb],
+            );
+            return FlexTensor::from_data(TensorData::new(y, [d.batch, d.c_out, ho, wo]));
+        }
+        <Self as ModuleOps<Self>>::conv2d(x, w, Some(b), conv_options(stride, padding))
+    }
+
+    fn fused_conv2d_backward(
+        x: FlexTensor,
+        w: FlexTensor,
+        b: FlexTensor,
+        g: FlexTensor,
+        stride: usize,
+        padding: usize,
+        need_dx: bool,
+    ) -> (FlexTensor, FlexTensor, FlexTensor) {
+        let (xs, ws) = (x.shape(), w.shape());
+        if let Some(d) = conv_dims(&xs, &ws, stride, padding)
+            && let Some((ho, wo)) = d.output()
+            && g.shape().to_vec() == [d.batch, d.c_out, ho, wo]
+            && let (Some((xc, rx)), Some((wc, rw)), Some((gc, rg))) = (
+                contiguous_f32(x.clone()),
+                contiguous_f32(w.clone()),
+                contiguous_f32(g.clone()),
+            )
+        {
+            let (dx, dw, db) = conv_cpu::backward(
+                &d,
+                &xc.storage::<f32>()[rx],
+                &wc.storage::<f32>()[rw],
+                &gc.storage::<f32>()[rg],
+                need_dx,
+            );
+            let dx_shape = if need_dx { xs } else { [0].into() };
+            let tensor =
+                |v, shape: burn::tensor::Shape| FlexTensor::from_data(TensorData::new(v, shape));
+            return (
+                tensor(dx, dx_shape),
+                tensor(dw, ws),
+                tensor(db, [d.c_out].into()),
+            );
+        }
+        decomposed_conv2d_backward::<Self>(x, w, b, g, conv_options(stride, padding))
     }
 
     fn fused_attention(

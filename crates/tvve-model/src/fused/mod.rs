@@ -16,7 +16,8 @@
 //! Attention ([`attention`]) and linear layers ([`linear`], [`Linear`]) are one op each too,
 //! running their products as `gemm` calls on strided views of the operands into buffers that
 //! are never zeroed ([`attention_cpu`], [`linear_cpu`]): no head-split copies, no extra passes
-//! over the scores, no bias added afterwards.
+//! over the scores, no bias added afterwards. So are the MVT's convolutions ([`conv2d`]):
+//! `im2col` + `gemm` per image on every thread ([`conv_cpu`]).
 //!
 //! Here: the [`FusedOps`] trait and the tensor-level functions. Its implementations live beside
 //! it: `flex` (the kernels), `autodiff` (the backward nodes), `decomposed` (the standard-op
@@ -24,6 +25,7 @@
 
 mod attention_cpu;
 mod autodiff;
+mod conv_cpu;
 mod decomposed;
 mod flex;
 mod gelu_cpu;
@@ -40,9 +42,13 @@ use burn::backend::{Backend, Dispatch, backend_extension};
 use burn::tensor::{Bool, Tensor};
 
 pub use attention_cpu::MASKED_SCORE;
+use burn::nn::PaddingConfig2d;
+use burn::nn::conv::Conv2d;
+use burn::tensor::ops::ConvOptions;
 use decomposed::{
-    decomposed_attention, decomposed_attention_backward, decomposed_gelu_backward,
-    decomposed_layer_norm, decomposed_layer_norm_backward, decomposed_linear_backward,
+    decomposed_attention, decomposed_attention_backward, decomposed_conv2d_backward,
+    decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
+    decomposed_linear_backward,
 };
 pub use modules::{LayerNorm, Linear};
 
@@ -172,6 +178,39 @@ pub trait FusedOps: Backend {
     ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>) {
         decomposed_linear_backward::<Self>(x, w, g)
     }
+
+    /// A 2-D convolution of `x: [batch, c_in, h, w]` with `weight: [c_out, c_in, kh, kw]` and
+    /// `bias: [c_out]`: one group, no dilation, `stride` and zero `padding` on both axes.
+    fn fused_conv2d(
+        x: FloatTensor<Self>,
+        weight: FloatTensor<Self>,
+        bias: FloatTensor<Self>,
+        stride: usize,
+        padding: usize,
+    ) -> FloatTensor<Self> {
+        <Self as ModuleOps<Self>>::conv2d(x, weight, Some(bias), conv_options(stride, padding))
+    }
+
+    /// The gradients `(dx, dweight, dbias)` of [`FusedOps::fused_conv2d`] for the output
+    /// gradient `g`. Without `need_dx` the first may be left empty (the input of a first
+    /// layer, rendered images, needs no gradient).
+    fn fused_conv2d_backward(
+        x: FloatTensor<Self>,
+        weight: FloatTensor<Self>,
+        bias: FloatTensor<Self>,
+        g: FloatTensor<Self>,
+        stride: usize,
+        padding: usize,
+        need_dx: bool,
+    ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>) {
+        let _ = need_dx;
+        decomposed_conv2d_backward::<Self>(x, weight, bias, g, conv_options(stride, padding))
+    }
+}
+
+/// burn's options for [`FusedOps::fused_conv2d`]'s convolutions.
+fn conv_options(stride: usize, padding: usize) -> ConvOptions<2> {
+    ConvOptions::new([stride; 2], [padding; 2], [1, 1], 1)
 }
 
 /// burn's cubecl backend (wgpu on Vulkan here) runs the standard-op bodies.
@@ -231,6 +270,30 @@ pub fn linear<const D: usize>(x: Tensor<D>, w: Tensor<2>, b: Option<Tensor<1>>) 
             b.into_dispatch(),
         )),
         None => burn::tensor::module::linear(x, w, None),
+    }
+}
+
+/// burn-nn's `Conv2d::forward` as one op ([`FusedOps::fused_conv2d`]) where the layer fits it
+/// (one group, no dilation, equal strides, the same explicit padding on every side or none, a
+/// bias); any other layer runs burn-nn's own forward.
+pub fn conv2d(layer: &Conv2d, x: Tensor<4>) -> Tensor<4> {
+    let padding = match layer.padding {
+        PaddingConfig2d::Valid => Some(0),
+        PaddingConfig2d::Explicit(a, b, c, d) if [b, c, d] == [a; 3] => Some(a),
+        _ => None,
+    };
+    let plain = layer.groups == 1 && layer.dilation == [1, 1] && layer.stride[0] == layer.stride[1];
+    match (&layer.bias, padding) {
+        (Some(bias), Some(padding)) if plain => {
+            Tensor::from_dispatch(<Dispatch as FusedOps>::fused_conv2d(
+                x.into_dispatch(),
+                layer.weight.val().into_dispatch(),
+                bias.val().into_dispatch(),
+                layer.stride[0],
+                padding,
+            ))
+        }
+        _ => layer.forward(x),
     }
 }
 

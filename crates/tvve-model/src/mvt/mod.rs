@@ -135,9 +135,8 @@ impl Mvt {
         assert_eq!(v, self.views, "MVT built for {} views, got {v}", self.views);
         let (h, w) = (hh / self.patch, ww / self.patch);
         let np = h * w;
-        let patches = self
-            .patchify
-            .forward(input.images.reshape([b * v, 10, hh, ww]));
+        let patches =
+            crate::fused::conv2d(&self.patchify, input.images.reshape([b * v, 10, hh, ww]));
         let patches = leaky_relu(self.patch_norm.forward(patches), 0.02);
         let pc = patches.dims()[1];
         let patches = patches

@@ -10,7 +10,7 @@ use burn::tensor::activation::relu;
 use burn::tensor::ops::PadMode;
 use burn::tensor::{Device, Tensor};
 
-use crate::fused::softmax;
+use crate::fused::{conv2d, softmax};
 
 /// RVT-2's mask scale: logits of the combination weights are multiplied by it, so training
 /// starts close to bilinear-like averaging.
@@ -47,10 +47,8 @@ impl ConvexUpsample {
     pub fn forward(&self, x: Tensor<4>) -> Tensor<3> {
         let [n, _, h, w] = x.dims();
         let r = self.ratio;
-        let value = self
-            .value_out
-            .forward(relu(self.value_in.forward(x.clone())));
-        let mask = self.mask_out.forward(relu(self.mask_in.forward(x)));
+        let value = conv2d(&self.value_out, relu(conv2d(&self.value_in, x.clone())));
+        let mask = conv2d(&self.mask_out, relu(conv2d(&self.mask_in, x)));
         let mask = softmax(mask.mul_scalar(MASK_SCALE).reshape([n, 9, r * r, h * w]), 1);
         let neighbours = neighbourhood_3x3(value).reshape([n, 9, 1, h * w]);
         let fine = (mask * neighbours).sum_dim(1); // [n, 1, r*r, h*w]
