@@ -99,51 +99,77 @@ fn input_row(d: &ConvDims, ky: usize, oy: usize) -> Option<usize> {
         .filter(|&iy| iy < d.h)
 }
 
-/// Calls `segment(r, oy, ox0, ox1, at)` for every patch row `r = (c, ky, kx)` and every output
-/// row `oy` that output pixels `p0..p1` touch, with the row's columns `ox0..ox1` found at
-/// offset `at` of a `[patch, p1 - p0]` patch block.
+/// One row of the patch matrix: input channel `c`, kernel offset `(ky, kx)`, and the output
+/// columns `lo..hi` whose reads fall inside the input.
+#[derive(Debug, Clone, Copy)]
+struct PatchRow {
+    c: usize,
+    ky: usize,
+    kx: usize,
+    lo: usize,
+    hi: usize,
+}
+
+/// Calls `segment(row, oy, (ox0, ox1), at)` for every patch row and every output row `oy` that
+/// output pixels `p0..p1` touch, the row's columns `ox0..ox1` lying at offset `at` of a
+/// `[patch, p1 - p0]` patch block. The segments are listed once and the patch rows walked in
+/// order, so the inner loops do no division (they cost ~2 ns per element with one per segment).
 fn for_each_segment(
     d: &ConvDims,
     (p0, p1): (usize, usize),
-    mut segment: impl FnMut(usize, usize, (usize, usize), usize),
+    mut segment: impl FnMut(PatchRow, usize, (usize, usize), usize),
 ) {
     let wo = d.output().map_or(1, |(_, wo)| wo);
     let n = p1 - p0;
-    for r in 0..d.patch() {
-        let mut p = p0;
-        while p < p1 {
-            let (oy, ox0) = (p / wo, p % wo);
-            let ox1 = (ox0 + p1 - p).min(wo);
-            segment(r, oy, (ox0, ox1), r * n + p - p0);
-            p += ox1 - ox0;
+    let mut segments = Vec::new();
+    let (mut oy, mut ox0, mut p) = (p0 / wo, p0 % wo, p0);
+    while p < p1 {
+        let ox1 = (ox0 + p1 - p).min(wo);
+        segments.push((oy, (ox0, ox1), p - p0));
+        p += ox1 - ox0;
+        (oy, ox0) = (oy + 1, 0);
+    }
+    let mut base = 0;
+    for c in 0..d.c_in {
+        for ky in 0..d.kh {
+            for kx in 0..d.kw {
+                let (lo, hi) = inside_columns(d, kx, wo);
+                let row = PatchRow { c, ky, kx, lo, hi };
+                for &(oy, cols, at) in &segments {
+                    segment(row, oy, cols, base + at);
+                }
+                base += n;
+            }
         }
     }
 }
 
 /// Patch matrix columns `p0..p1` of one image `x: [c_in, h, w]`, row-major `[patch, p1 - p0]`:
-/// per (patch row, output row) the padding is zeroed and the inside copied (a slice copy at
-/// stride 1).
+/// per (patch row, output row) the padding is zeroed and the inside copied.
 fn im2col(d: &ConvDims, x: &[f32], (p0, p1): (usize, usize)) -> Vec<f32> {
-    let wo = d.output().map_or(1, |(_, wo)| wo);
     let mut cols = uninit(d.patch() * (p1 - p0));
     let out = cols.spare_capacity_mut();
-    for_each_segment(d, (p0, p1), |r, oy, (ox0, ox1), at| {
-        let (c, ky, kx) = (r / (d.kh * d.kw), r / d.kw % d.kh, r % d.kw);
+    for_each_segment(d, (p0, p1), |row, oy, (ox0, ox1), at| {
         let dst = &mut out[at..at + ox1 - ox0];
-        let Some(iy) = input_row(d, ky, oy) else {
+        let Some(iy) = input_row(d, row.ky, oy) else {
             dst.iter_mut().for_each(|o| _ = o.write(0.0));
             return;
         };
-        let src = &x[(c * d.h + iy) * d.w..][..d.w];
-        let (lo, hi) = inside_columns(d, kx, wo);
-        let (a, b) = (lo.clamp(ox0, ox1) - ox0, hi.clamp(ox0, ox1) - ox0);
+        let src = &x[(row.c * d.h + iy) * d.w..][..d.w];
+        let (a, b) = (row.lo.clamp(ox0, ox1) - ox0, row.hi.clamp(ox0, ox1) - ox0);
         let (left, rest) = dst.split_at_mut(a);
         let (inside, right) = rest.split_at_mut(b - a);
         left.iter_mut().chain(right).for_each(|o| _ = o.write(0.0));
         if !inside.is_empty() {
-            let first = (ox0 + a) * d.stride + kx - d.pad;
-            for (j, o) in inside.iter_mut().enumerate() {
-                o.write(src[first + j * d.stride]);
+            let first = (ox0 + a) * d.stride + row.kx - d.pad;
+            if d.stride == 1 {
+                for (o, &v) in inside.iter_mut().zip(&src[first..]) {
+                    o.write(v);
+                }
+            } else {
+                for (j, o) in inside.iter_mut().enumerate() {
+                    o.write(src[first + j * d.stride]);
+                }
             }
         }
     });
@@ -153,17 +179,14 @@ fn im2col(d: &ConvDims, x: &[f32], (p0, p1): (usize, usize)) -> Vec<f32> {
 
 /// Adds the patch-matrix gradient `dcols: [patch, pixels]` of one image into `dx: [c_in, h, w]`.
 fn col2im(d: &ConvDims, dcols: &[f32], dx: &mut [f32]) {
-    let wo = d.output().map_or(1, |(_, wo)| wo);
-    for_each_segment(d, (0, d.pixels()), |r, oy, (ox0, ox1), at| {
-        let (c, ky, kx) = (r / (d.kh * d.kw), r / d.kw % d.kh, r % d.kw);
-        let Some(iy) = input_row(d, ky, oy) else {
+    for_each_segment(d, (0, d.pixels()), |row, oy, (ox0, ox1), at| {
+        let Some(iy) = input_row(d, row.ky, oy) else {
             return;
         };
-        let dst = &mut dx[(c * d.h + iy) * d.w..][..d.w];
-        let (lo, hi) = inside_columns(d, kx, wo);
-        let (lo, hi) = (lo.max(ox0), hi.min(ox1));
+        let dst = &mut dx[(row.c * d.h + iy) * d.w..][..d.w];
+        let (lo, hi) = (row.lo.max(ox0), row.hi.min(ox1));
         for ox in lo..hi {
-            dst[ox * d.stride + kx - d.pad] += dcols[at + ox - ox0];
+            dst[ox * d.stride + row.kx - d.pad] += dcols[at + ox - ox0];
         }
     });
 }
@@ -335,7 +358,7 @@ mod tests {
 
     /// Output and the input, weight and bias gradients agree with burn-nn's `Conv2d` (burn's
     /// convolution and its autodiff) for 3x3 same-size, strided, 1x1 and patchify layers,
-    /// and with an input that needs no gradient.
+    /// and with an input that needs no gradient; one case splits each image into pixel blocks.
     #[test]
     fn fused_conv2d_matches_burn_nn_and_its_gradients() {
         let device = Device::flex().autodiff();
@@ -346,7 +369,8 @@ mod tests {
             ([3, 2], 3, 2, 1, [9, 8], true),
             ([6, 7], 1, 1, 0, [5, 4], true),
             ([3, 8], 4, 4, 0, [8, 12], false),
-            ([300, 20], 3, 1, 1, [6, 5], true),
+            // Two pixel blocks per image, the second starting mid-row (77 of 11 x 13).
+            ([300, 20], 3, 1, 1, [11, 13], true),
         ];
         for (channels, k, stride, pad, [h, w], tracked) in cases {
             let conv = layer(channels, k, stride, pad, &device);
