@@ -24,12 +24,12 @@ use burn::module::{Module, Param};
 use burn::nn::{GroupNorm, GroupNormConfig, Initializer, LinearConfig};
 
 use crate::fused::Linear;
-use burn::tensor::activation::{relu, sigmoid, softmax, tanh};
+use burn::tensor::activation::{relu, sigmoid, softmax};
 use burn::tensor::{Device, Tensor, TensorData};
 use tvve_geom::{LookAtParams, SeededRng};
 
 use crate::ModelConfig;
-use crate::fused::{LayerNorm, gelu};
+use crate::fused::{LayerNorm, gelu, tanh};
 use crate::layers::{standard_normal, to_vec};
 
 /// Parameters per view: theta, phi, r, theta_up, phi_up.

@@ -185,3 +185,12 @@ pub(super) fn decomposed_conv2d_backward<B: Backend>(
     let dbias = B::conv2d_bias_backward(x, bias, g);
     (dx, dweight, dbias)
 }
+
+/// [`super::FusedOps::fused_tanh_backward`] from the backend's standard ops: `g (1 - y^2)`.
+pub(super) fn decomposed_tanh_backward<B: Backend>(
+    y: FloatTensor<B>,
+    g: FloatTensor<B>,
+) -> FloatTensor<B> {
+    let y2 = B::float_mul(y.clone(), y);
+    B::float_mul(g, B::float_neg(B::float_add_scalar(y2, (-1.0).into())))
+}

@@ -12,9 +12,9 @@ use super::conv_cpu::{self, ConvDims};
 use super::decomposed::{
     decomposed_attention, decomposed_attention_backward, decomposed_conv2d_backward,
     decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
-    decomposed_linear_backward,
+    decomposed_linear_backward, decomposed_tanh_backward,
 };
-use super::{FusedOps, conv_options, gelu_cpu, layer_norm_cpu, linear_cpu, softmax_cpu};
+use super::{FusedOps, conv_options, gelu_cpu, layer_norm_cpu, linear_cpu, softmax_cpu, tanh_cpu};
 
 /// `[outer, len, inner]` around axis `dim` of `shape`.
 fn around_axis(shape: &[usize], dim: usize) -> (usize, usize) {
@@ -442,6 +442,28 @@ impl FusedOps for Flex {
                 )
             }
             _ => decomposed_layer_norm_backward::<Self>(x, gamma, stats, g),
+        }
+    }
+
+    fn fused_tanh(x: FlexTensor) -> FlexTensor {
+        let shape = x.shape();
+        match contiguous_f32(x.clone()) {
+            Some((x, range)) => {
+                let y = tanh_cpu::forward(&x.storage::<f32>()[range]);
+                FlexTensor::from_data(TensorData::new(y, shape))
+            }
+            None => <Self as FloatTensorOps<Self>>::float_tanh(x),
+        }
+    }
+
+    fn fused_tanh_backward(y: FlexTensor, g: FlexTensor) -> FlexTensor {
+        let shape = y.shape();
+        match (contiguous_f32(y.clone()), contiguous_f32(g.clone())) {
+            (Some((y, ry)), Some((g, rg))) if g.shape() == shape => {
+                let dx = tanh_cpu::backward(&y.storage::<f32>()[ry], &g.storage::<f32>()[rg]);
+                FlexTensor::from_data(TensorData::new(dx, shape))
+            }
+            _ => decomposed_tanh_backward::<Self>(y, g),
         }
     }
 

@@ -10,8 +10,8 @@
 //!
 //! Layer norm the same way ([`layer_norm`], [`LayerNorm`]): one kernel forward that keeps each
 //! row's mean and inverse standard deviation, one kernel backward for the input, scale and
-//! shift gradients ([`layer_norm_cpu`]); and GELU ([`gelu`]), one pass each way with the exact
-//! derivative ([`gelu_cpu`]).
+//! shift gradients ([`layer_norm_cpu`]); GELU ([`gelu`]), one pass each way with the exact
+//! derivative ([`gelu_cpu`]); and `tanh` ([`tanh`], [`tanh_cpu`]).
 //!
 //! Attention ([`attention`]) and linear layers ([`linear`], [`Linear`]) are one op each too,
 //! running their products as `gemm` calls on strided views of the operands into buffers that
@@ -35,8 +35,9 @@ mod linear_cpu;
 mod modules;
 mod simd;
 mod softmax_cpu;
+mod tanh_cpu;
 
-use burn::backend::ops::{ActivationOps, ModuleOps};
+use burn::backend::ops::{ActivationOps, FloatTensorOps, ModuleOps};
 use burn::backend::tensor::{BoolTensor, FloatTensor};
 use burn::backend::{Backend, Dispatch, backend_extension};
 use burn::tensor::{Bool, Tensor};
@@ -48,7 +49,7 @@ use burn::tensor::ops::ConvOptions;
 use decomposed::{
     decomposed_attention, decomposed_attention_backward, decomposed_conv2d_backward,
     decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
-    decomposed_linear_backward,
+    decomposed_linear_backward, decomposed_tanh_backward,
 };
 pub use modules::{LayerNorm, Linear};
 
@@ -114,6 +115,16 @@ pub trait FusedOps: Backend {
     /// The input gradient of [`FusedOps::fused_gelu`]: `g (Phi(x) + x phi(x))`.
     fn fused_gelu_backward(x: FloatTensor<Self>, g: FloatTensor<Self>) -> FloatTensor<Self> {
         decomposed_gelu_backward::<Self>(x, g)
+    }
+
+    /// `tanh`, element-wise.
+    fn fused_tanh(x: FloatTensor<Self>) -> FloatTensor<Self> {
+        <Self as FloatTensorOps<Self>>::float_tanh(x)
+    }
+
+    /// The input gradient of [`FusedOps::fused_tanh`] from its output `y`: `g (1 - y^2)`.
+    fn fused_tanh_backward(y: FloatTensor<Self>, g: FloatTensor<Self>) -> FloatTensor<Self> {
+        decomposed_tanh_backward::<Self>(y, g)
     }
 
     /// Scaled dot-product attention of `heads` heads: queries `q: [batch, s1, d]` over keys and
@@ -220,6 +231,11 @@ impl FusedOps for burn::backend::Cube {}
 /// GELU as one op with its exact derivative (see the module comment).
 pub fn gelu<const D: usize>(x: Tensor<D>) -> Tensor<D> {
     Tensor::from_dispatch(<Dispatch as FusedOps>::fused_gelu(x.into_dispatch()))
+}
+
+/// `tanh` as one op with the backward `g (1 - y^2)` (see [`tanh_cpu`]).
+pub fn tanh<const D: usize>(x: Tensor<D>) -> Tensor<D> {
+    Tensor::from_dispatch(<Dispatch as FusedOps>::fused_tanh(x.into_dispatch()))
 }
 
 /// Layer norm of `x` over its last axis with scale `gamma` and shift `beta` (`[d]` each), as
@@ -433,6 +449,34 @@ mod tests {
         let grads = (super::gelu(xa.clone()) * w.clone()).sum().backward();
         let want = super::gelu_cpu::backward(&to_vec(x), &to_vec(w));
         close(&to_vec(xa.grad(&grads).unwrap()), &want, 1e-6);
+    }
+
+    /// The fused `tanh` and its gradient equal burn's `tanh` under autodiff, and the standard-op
+    /// backward (what the Vulkan backend runs) equals the kernel's.
+    #[test]
+    fn fused_tanh_matches_burn_and_its_gradient() {
+        use burn::backend::Flex;
+        use burn::backend::flex::FlexTensor;
+        let device = Device::flex().autodiff();
+        device.seed(6);
+        let x: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Normal(0.0, 1.5), &device);
+        let w: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Default, &device);
+        let (xa, xb) = (x.clone().require_grad(), x.require_grad());
+        let (ya, yb) = (super::tanh(xa.clone()), activation::tanh(xb.clone()));
+        close(&to_vec(ya.clone()), &to_vec(yb.clone()), 1e-6);
+        let ga = (ya.clone() * w.clone()).sum().backward();
+        let gb = (yb * w.clone()).sum().backward();
+        close(
+            &to_vec(xa.grad(&ga).unwrap()),
+            &to_vec(xb.grad(&gb).unwrap()),
+            1e-6,
+        );
+        let flex = |t: Tensor<3>| FlexTensor::from_data(t.into_data());
+        let kernel =
+            <Flex as super::FusedOps>::fused_tanh_backward(flex(ya.clone()), flex(w.clone()));
+        let standard = super::decomposed::decomposed_tanh_backward::<Flex>(flex(ya), flex(w));
+        let v = |t: FlexTensor| t.into_data().try_to_vec::<f32>().unwrap();
+        close(&v(kernel), &v(standard), 1e-6);
     }
 
     /// The standard-op fallbacks (other backends, non-f32 tensors) compute what the kernels
