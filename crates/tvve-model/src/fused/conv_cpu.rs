@@ -15,6 +15,7 @@
 use rayon::prelude::*;
 
 use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
+use super::simd::add_into;
 
 /// Multiply-adds a forward task aims at (as the linear kernel's row blocks).
 const BLOCK_MACS: usize = 1 << 22;
@@ -326,12 +327,8 @@ pub fn backward(
     };
     let (mut dw, mut db) = (vec![0.0f32; c_out * k], vec![0.0f32; c_out]);
     for (sw, sb) in shares {
-        for (a, v) in dw.iter_mut().zip(sw) {
-            *a += v;
-        }
-        for (a, v) in db.iter_mut().zip(sb) {
-            *a += v;
-        }
+        add_into(&mut dw, &sw);
+        add_into(&mut db, &sb);
     }
     (dx, dw, db)
 }

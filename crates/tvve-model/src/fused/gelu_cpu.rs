@@ -5,9 +5,7 @@
 //! Here both directions are one pass with a vectorisable `erf`, and the backward is the exact
 //! derivative `Phi(x) + x phi(x)`.
 
-use rayon::prelude::*;
-
-use super::simd::dispatched;
+use super::simd::{dispatched, par_map, par_map2};
 use super::softmax_cpu::exp_f32;
 
 /// Elements per rayon task.
@@ -66,25 +64,12 @@ dispatched! {
 
 /// GELU of every element.
 pub fn forward(x: &[f32]) -> Vec<f32> {
-    let mut y = vec![0.0f32; x.len()];
-    y.par_chunks_mut(TASK_ELEMS)
-        .zip(x.par_chunks(TASK_ELEMS))
-        .for_each(|(yc, xc)| forward_block(xc, yc));
-    y
+    par_map(x, TASK_ELEMS, forward_block)
 }
 
 /// The input gradient of [`forward`] for the output gradient `g`.
 pub fn backward(x: &[f32], g: &[f32]) -> Vec<f32> {
-    assert_eq!(
-        x.len(),
-        g.len(),
-        "gelu backward: input and gradient sizes differ"
-    );
-    let mut dx = vec![0.0f32; x.len()];
-    dx.par_chunks_mut(TASK_ELEMS)
-        .zip(x.par_chunks(TASK_ELEMS).zip(g.par_chunks(TASK_ELEMS)))
-        .for_each(|(dc, (xc, gc))| backward_block(xc, gc, dc));
-    dx
+    par_map2(x, g, TASK_ELEMS, "gelu backward", backward_block)
 }
 
 #[cfg(test)]

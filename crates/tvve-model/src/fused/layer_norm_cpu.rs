@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use super::simd::{LANES, dispatched, sum_of};
+use super::simd::{LANES, add_into, dispatched, sum_of};
 
 /// Elements per rayon task.
 const TASK_ELEMS: usize = 1 << 15;
@@ -142,12 +142,8 @@ pub fn backward(
         .collect();
     let (mut dgamma, mut dbeta) = (vec![0.0f32; d], vec![0.0f32; d]);
     for (pg, pb) in partials {
-        for (a, b) in dgamma.iter_mut().zip(pg) {
-            *a += b;
-        }
-        for (a, b) in dbeta.iter_mut().zip(pb) {
-            *a += b;
-        }
+        add_into(&mut dgamma, &pg);
+        add_into(&mut dbeta, &pb);
     }
     (dx, dgamma, dbeta)
 }

@@ -13,6 +13,7 @@
 use rayon::prelude::*;
 
 use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
+use super::simd::add_into;
 
 /// Products of at least this many multiply-adds are threaded (burn-flex's threshold for the
 /// same choice).
@@ -118,9 +119,7 @@ fn column_sums(g: &[f32], n: usize) -> Vec<f32> {
         .collect();
     let mut sums = vec![0.0f32; n];
     for p in partials {
-        for (a, v) in sums.iter_mut().zip(p) {
-            *a += v;
-        }
+        add_into(&mut sums, &p);
     }
     sums
 }

@@ -57,4 +57,40 @@ pub fn dot_of(a: &[f32], b: &[f32]) -> f32 {
     acc.iter().sum::<f32>() + tail
 }
 
+/// `acc += v`, element by element (summing per-task partial results in task order).
+pub fn add_into(acc: &mut [f32], v: &[f32]) {
+    for (a, &x) in acc.iter_mut().zip(v) {
+        *a += x;
+    }
+}
+
+/// `f(x chunk, y chunk)` over `chunk`-element pieces on rayon's threads, into a new buffer of
+/// `x.len()` (the element-wise kernels' forward).
+pub fn par_map(x: &[f32], chunk: usize, f: impl Fn(&[f32], &mut [f32]) + Sync) -> Vec<f32> {
+    use rayon::prelude::*;
+    let mut y = vec![0.0f32; x.len()];
+    y.par_chunks_mut(chunk)
+        .zip(x.par_chunks(chunk))
+        .for_each(|(yc, xc)| f(xc, yc));
+    y
+}
+
+/// `f(a chunk, b chunk, out chunk)` over `chunk`-element pieces on rayon's threads (the
+/// element-wise kernels' backward); `what` names the kernel if the sizes differ.
+pub fn par_map2(
+    a: &[f32],
+    b: &[f32],
+    chunk: usize,
+    what: &str,
+    f: impl Fn(&[f32], &[f32], &mut [f32]) + Sync,
+) -> Vec<f32> {
+    use rayon::prelude::*;
+    assert_eq!(a.len(), b.len(), "{what}: operand sizes differ");
+    let mut out = vec![0.0f32; a.len()];
+    out.par_chunks_mut(chunk)
+        .zip(a.par_chunks(chunk).zip(b.par_chunks(chunk)))
+        .for_each(|(oc, (ac, bc))| f(ac, bc, oc));
+    out
+}
+
 pub(crate) use tvve_geom::avx2_fma_dispatched as dispatched;

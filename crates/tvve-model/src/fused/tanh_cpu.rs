@@ -3,9 +3,7 @@
 //! `small` inference step in `perf`); here it is the Cephes single-precision form, which
 //! vectorises, and the backward is `g (1 - y^2)` from the kept output.
 
-use rayon::prelude::*;
-
-use super::simd::dispatched;
+use super::simd::{dispatched, par_map, par_map2};
 use super::softmax_cpu::exp_f32;
 
 /// Elements per rayon task.
@@ -51,25 +49,12 @@ dispatched! {
 
 /// `tanh` of every element.
 pub fn forward(x: &[f32]) -> Vec<f32> {
-    let mut y = vec![0.0f32; x.len()];
-    y.par_chunks_mut(TASK_ELEMS)
-        .zip(x.par_chunks(TASK_ELEMS))
-        .for_each(|(yc, xc)| forward_block(xc, yc));
-    y
+    par_map(x, TASK_ELEMS, forward_block)
 }
 
 /// The input gradient of [`forward`] from its output `y` and the output gradient `g`.
 pub fn backward(y: &[f32], g: &[f32]) -> Vec<f32> {
-    assert_eq!(
-        y.len(),
-        g.len(),
-        "tanh backward: output and gradient sizes differ"
-    );
-    let mut dx = vec![0.0f32; y.len()];
-    dx.par_chunks_mut(TASK_ELEMS)
-        .zip(y.par_chunks(TASK_ELEMS).zip(g.par_chunks(TASK_ELEMS)))
-        .for_each(|(dc, (yc, gc))| backward_block(yc, gc, dc));
-    dx
+    par_map2(y, g, TASK_ELEMS, "tanh backward", backward_block)
 }
 
 #[cfg(test)]
