@@ -194,3 +194,14 @@ pub(super) fn decomposed_tanh_backward<B: Backend>(
     let y2 = B::float_mul(y.clone(), y);
     B::float_mul(g, B::float_neg(B::float_add_scalar(y2, (-1.0).into())))
 }
+
+/// [`super::FusedOps::fused_softmax_backward`] from the backend's standard ops:
+/// `y (g - sum(g y))` along `dim`.
+pub(super) fn decomposed_softmax_backward<B: Backend>(
+    y: FloatTensor<B>,
+    g: FloatTensor<B>,
+    dim: usize,
+) -> FloatTensor<B> {
+    let dot = B::float_sum_dim(B::float_mul(g.clone(), y.clone()), dim);
+    B::float_mul(B::float_sub(g, dot), y)
+}

@@ -1,6 +1,7 @@
-//! The fused ops on burn's `flex` CPU backend: contiguous f32 tensors go to the kernels of
-//! [`super::softmax_cpu`], [`super::layer_norm_cpu`] and [`super::gelu_cpu`]; anything else
-//! falls back to the standard ops.
+//! The fused ops on burn's `flex` CPU backend: f32 tensors (made contiguous) go to the kernels
+//! of [`super::softmax_cpu`], [`super::layer_norm_cpu`], [`super::gelu_cpu`],
+//! [`super::tanh_cpu`], [`super::attention_cpu`], [`super::linear_cpu`] and
+//! [`super::conv_cpu`]; shapes a kernel does not take fall back to the standard ops.
 
 use burn::backend::flex::FlexTensor;
 use burn::backend::ops::{ActivationOps, FloatTensorOps, ModuleOps};
@@ -12,7 +13,7 @@ use super::conv_cpu::{self, ConvDims};
 use super::decomposed::{
     decomposed_attention, decomposed_attention_backward, decomposed_conv2d_backward,
     decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
-    decomposed_linear_backward, decomposed_tanh_backward,
+    decomposed_linear_backward, decomposed_softmax_backward, decomposed_tanh_backward,
 };
 use super::{FusedOps, conv_options, gelu_cpu, layer_norm_cpu, linear_cpu, softmax_cpu, tanh_cpu};
 
@@ -39,6 +40,32 @@ fn contiguous_flags(t: FlexTensor) -> Option<(FlexTensor, std::ops::Range<usize>
     let t = t.to_contiguous();
     let (start, end) = t.layout().contiguous_offsets()?;
     Some((t, start..end))
+}
+
+/// A kernel's output as a tensor.
+fn tensor(values: Vec<f32>, shape: impl Into<burn::tensor::Shape>) -> FlexTensor {
+    FlexTensor::from_data(TensorData::new(values, shape.into()))
+}
+
+/// `kernel` over the values of an f32 tensor, shaped like it (none: not f32).
+fn map_f32(x: &FlexTensor, kernel: impl Fn(&[f32]) -> Vec<f32>) -> Option<FlexTensor> {
+    let (xc, range) = contiguous_f32(x.clone())?;
+    Some(tensor(kernel(&xc.storage::<f32>()[range]), x.shape()))
+}
+
+/// `kernel` over the values of two f32 tensors of one shape, shaped like them (none: not f32,
+/// or the shapes differ).
+fn zip_f32(
+    a: &FlexTensor,
+    b: &FlexTensor,
+    kernel: impl Fn(&[f32], &[f32]) -> Vec<f32>,
+) -> Option<FlexTensor> {
+    if a.shape() != b.shape() {
+        return None;
+    }
+    let ((ac, ra), (bc, rb)) = (contiguous_f32(a.clone())?, contiguous_f32(b.clone())?);
+    let values = kernel(&ac.storage::<f32>()[ra], &bc.storage::<f32>()[rb]);
+    Some(tensor(values, a.shape()))
 }
 
 /// The kernel's view of an attention call, when the kernel takes it: f32 `[batch, s, d]`
@@ -116,7 +143,7 @@ impl AttentionCall {
     /// The output (inference: the probabilities are not kept).
     fn output(&self) -> FlexTensor {
         let (out, _) = attention_cpu::forward(self.dims, self.operands(), self.mask(), false);
-        FlexTensor::from_data(TensorData::new(out, self.output_shape()))
+        tensor(out, self.output_shape())
     }
 
     /// The output and the probabilities `[batch, heads, s1, s2]` (training).
@@ -124,8 +151,8 @@ impl AttentionCall {
         let (out, probs) = attention_cpu::forward(self.dims, self.operands(), self.mask(), true);
         let d = &self.dims;
         (
-            FlexTensor::from_data(TensorData::new(out, self.output_shape())),
-            FlexTensor::from_data(TensorData::new(probs, [d.batch, d.heads, d.s1, d.s2])),
+            tensor(out, self.output_shape()),
+            tensor(probs, [d.batch, d.heads, d.s1, d.s2]),
         )
     }
 }
@@ -191,7 +218,7 @@ impl FusedOps for Flex {
                 d_in,
                 d_out,
             );
-            return FlexTensor::from_data(TensorData::new(y, with_last(&xs, d_out)));
+            return tensor(y, with_last(&xs, d_out));
         }
         <Self as ModuleOps<Self>>::linear(x, w, Some(b))
     }
@@ -217,9 +244,7 @@ impl FusedOps for Flex {
                 d_in,
                 d_out,
             );
-            let tensor =
-                |v, shape: burn::tensor::Shape| FlexTensor::from_data(TensorData::new(v, shape));
-            return (tensor(dx, xs), tensor(dw, ws), tensor(db, [d_out].into()));
+            return (tensor(dx, xs), tensor(dw, ws), tensor(db, [d_out]));
         }
         decomposed_linear_backward::<Self>(x, w, g)
     }
@@ -246,7 +271,7 @@ impl FusedOps for Flex {
                 &wc.storage::<f32>()[rw],
                 &bc.storage::<f32>()[rb],
             );
-            return FlexTensor::from_data(TensorData::new(y, [d.batch, d.c_out, ho, wo]));
+            return tensor(y, [d.batch, d.c_out, ho, wo]);
         }
         <Self as ModuleOps<Self>>::conv2d(x, w, Some(b), conv_options(stride, padding))
     }
@@ -278,13 +303,7 @@ impl FusedOps for Flex {
                 need_dx,
             );
             let dx_shape = if need_dx { xs } else { [0].into() };
-            let tensor =
-                |v, shape: burn::tensor::Shape| FlexTensor::from_data(TensorData::new(v, shape));
-            return (
-                tensor(dx, dx_shape),
-                tensor(dw, ws),
-                tensor(db, [d.c_out].into()),
-            );
+            return (tensor(dx, dx_shape), tensor(dw, ws), tensor(db, [d.c_out]));
         }
         decomposed_conv2d_backward::<Self>(x, w, b, g, conv_options(stride, padding))
     }
@@ -335,7 +354,6 @@ impl FusedOps for Flex {
                     call.mask(),
                     &g.storage::<f32>()[rg],
                 );
-                let tensor = |x, shape| FlexTensor::from_data(TensorData::new(x, shape));
                 (
                     tensor(dq, q.shape()),
                     tensor(dk, k.shape()),
@@ -347,33 +365,15 @@ impl FusedOps for Flex {
     }
 
     fn fused_softmax(x: FlexTensor, dim: usize) -> FlexTensor {
-        let shape = x.shape();
-        let Some((x, range)) = contiguous_f32(x.clone()) else {
-            return <Self as ActivationOps<Self>>::softmax(x, dim);
-        };
-        let (len, inner) = around_axis(&shape, dim);
-        let y = softmax_cpu::forward(&x.storage::<f32>()[range], len, inner);
-        FlexTensor::from_data(TensorData::new(y, shape))
+        let (len, inner) = around_axis(&x.shape(), dim);
+        map_f32(&x, |v| softmax_cpu::forward(v, len, inner))
+            .unwrap_or_else(|| <Self as ActivationOps<Self>>::softmax(x, dim))
     }
 
     fn fused_softmax_backward(y: FlexTensor, g: FlexTensor, dim: usize) -> FlexTensor {
-        let shape = y.shape();
-        match (contiguous_f32(y.clone()), contiguous_f32(g.clone())) {
-            (Some((y, ry)), Some((g, rg))) if g.shape() == shape => {
-                let (len, inner) = around_axis(&shape, dim);
-                let dx = softmax_cpu::backward(
-                    &y.storage::<f32>()[ry],
-                    &g.storage::<f32>()[rg],
-                    len,
-                    inner,
-                );
-                FlexTensor::from_data(TensorData::new(dx, shape))
-            }
-            _ => {
-                let dot = Self::float_sum_dim(Self::float_mul(g.clone(), y.clone()), dim);
-                Self::float_mul(Self::float_sub(g, dot), y)
-            }
-        }
+        let (len, inner) = around_axis(&y.shape(), dim);
+        zip_f32(&y, &g, |y, g| softmax_cpu::backward(y, g, len, inner))
+            .unwrap_or_else(|| decomposed_softmax_backward::<Self>(y, g, dim))
     }
 
     fn fused_layer_norm(
@@ -405,10 +405,7 @@ impl FusedOps for Flex {
                     epsilon as f32,
                 );
                 let rows = stats.len() / 2;
-                (
-                    FlexTensor::from_data(TensorData::new(y, shape)),
-                    FlexTensor::from_data(TensorData::new(stats, [2 * rows])),
-                )
+                (tensor(y, shape), tensor(stats, [2 * rows]))
             }
             _ => decomposed_layer_norm::<Self>(x, gamma, beta, epsilon),
         }
@@ -435,57 +432,28 @@ impl FusedOps for Flex {
                     &gamma.storage::<f32>()[rgm],
                     &stats.storage::<f32>()[rs],
                 );
-                (
-                    FlexTensor::from_data(TensorData::new(dx, shape)),
-                    FlexTensor::from_data(TensorData::new(dgamma, [d])),
-                    FlexTensor::from_data(TensorData::new(dbeta, [d])),
-                )
+                (tensor(dx, shape), tensor(dgamma, [d]), tensor(dbeta, [d]))
             }
             _ => decomposed_layer_norm_backward::<Self>(x, gamma, stats, g),
         }
     }
 
     fn fused_tanh(x: FlexTensor) -> FlexTensor {
-        let shape = x.shape();
-        match contiguous_f32(x.clone()) {
-            Some((x, range)) => {
-                let y = tanh_cpu::forward(&x.storage::<f32>()[range]);
-                FlexTensor::from_data(TensorData::new(y, shape))
-            }
-            None => <Self as FloatTensorOps<Self>>::float_tanh(x),
-        }
+        map_f32(&x, tanh_cpu::forward)
+            .unwrap_or_else(|| <Self as FloatTensorOps<Self>>::float_tanh(x))
     }
 
     fn fused_tanh_backward(y: FlexTensor, g: FlexTensor) -> FlexTensor {
-        let shape = y.shape();
-        match (contiguous_f32(y.clone()), contiguous_f32(g.clone())) {
-            (Some((y, ry)), Some((g, rg))) if g.shape() == shape => {
-                let dx = tanh_cpu::backward(&y.storage::<f32>()[ry], &g.storage::<f32>()[rg]);
-                FlexTensor::from_data(TensorData::new(dx, shape))
-            }
-            _ => decomposed_tanh_backward::<Self>(y, g),
-        }
+        zip_f32(&y, &g, tanh_cpu::backward)
+            .unwrap_or_else(|| decomposed_tanh_backward::<Self>(y, g))
     }
 
     fn fused_gelu(x: FlexTensor) -> FlexTensor {
-        let shape = x.shape();
-        match contiguous_f32(x.clone()) {
-            Some((x, range)) => {
-                let y = gelu_cpu::forward(&x.storage::<f32>()[range]);
-                FlexTensor::from_data(TensorData::new(y, shape))
-            }
-            None => <Self as ActivationOps<Self>>::gelu(x),
-        }
+        map_f32(&x, gelu_cpu::forward).unwrap_or_else(|| <Self as ActivationOps<Self>>::gelu(x))
     }
 
     fn fused_gelu_backward(x: FlexTensor, g: FlexTensor) -> FlexTensor {
-        let shape = x.shape();
-        match (contiguous_f32(x.clone()), contiguous_f32(g.clone())) {
-            (Some((x, rx)), Some((g, rg))) if g.shape() == shape => {
-                let dx = gelu_cpu::backward(&x.storage::<f32>()[rx], &g.storage::<f32>()[rg]);
-                FlexTensor::from_data(TensorData::new(dx, shape))
-            }
-            _ => decomposed_gelu_backward::<Self>(x, g),
-        }
+        zip_f32(&x, &g, gelu_cpu::backward)
+            .unwrap_or_else(|| decomposed_gelu_backward::<Self>(x, g))
     }
 }

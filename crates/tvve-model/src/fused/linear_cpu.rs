@@ -110,9 +110,7 @@ fn column_sums(g: &[f32], n: usize) -> Vec<f32> {
         .map(|block| {
             let mut s = vec![0.0f32; n];
             for row in block.chunks_exact(n) {
-                for (a, &v) in s.iter_mut().zip(row) {
-                    *a += v;
-                }
+                add_into(&mut s, row);
             }
             s
         })
@@ -143,10 +141,7 @@ pub fn backward(
         return (Vec::new(), vec![0.0; d_in * d_out], db);
     }
     let (mut dx, mut dw) = (uninit(rows * d_in), uninit(d_in * d_out));
-    let wide = d_in
-        .saturating_mul(d_out)
-        .saturating_mul(rows)
-        .ge(&PARALLEL_MACS);
+    let wide = d_in.saturating_mul(d_out).saturating_mul(rows) >= PARALLEL_MACS;
     // SAFETY: `g` is `[rows, d_out]`, `W^T` is read from `w` as `[d_out, d_in]`, `x^T` from `x`
     // as `[d_in, rows]`; each product writes every element of its destination.
     unsafe {

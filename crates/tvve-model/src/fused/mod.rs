@@ -40,16 +40,16 @@ mod tanh_cpu;
 use burn::backend::ops::{ActivationOps, FloatTensorOps, ModuleOps};
 use burn::backend::tensor::{BoolTensor, FloatTensor};
 use burn::backend::{Backend, Dispatch, backend_extension};
-use burn::tensor::{Bool, Tensor};
-
-pub use attention_cpu::MASKED_SCORE;
 use burn::nn::PaddingConfig2d;
 use burn::nn::conv::Conv2d;
 use burn::tensor::ops::ConvOptions;
+use burn::tensor::{Bool, Tensor};
+
+pub use attention_cpu::MASKED_SCORE;
 use decomposed::{
     decomposed_attention, decomposed_attention_backward, decomposed_conv2d_backward,
     decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
-    decomposed_linear_backward, decomposed_tanh_backward,
+    decomposed_linear_backward, decomposed_softmax_backward, decomposed_tanh_backward,
 };
 pub use modules::{LayerNorm, Linear};
 
@@ -71,8 +71,7 @@ pub trait FusedOps: Backend {
         g: FloatTensor<Self>,
         dim: usize,
     ) -> FloatTensor<Self> {
-        let dot = Self::float_sum_dim(Self::float_mul(g.clone(), y.clone()), dim);
-        Self::float_mul(Self::float_sub(g, dot), y)
+        decomposed_softmax_backward::<Self>(y, g, dim)
     }
 
     /// Layer norm over the last axis, `(x - mean) / sqrt(var + epsilon) * gamma + beta`.
