@@ -154,6 +154,39 @@ fn search_matches_the_dense_grid_on_random_inputs() {
     assert_agree(&maps, &cams, 24, "noise");
 }
 
+/// An untrained network's heatmaps: smooth and within ~10 % of uniform everywhere, where the
+/// bound prunes little and most of the work is the voxel-by-voxel scoring of small cells.
+#[test]
+fn search_matches_the_dense_grid_on_near_flat_smooth_heatmaps() {
+    let mut rng = SeededRng::new(8);
+    for (seed, size) in [(0u64, 48usize), (1, 56)] {
+        let cams = if seed == 0 {
+            cube_cameras(size).unwrap()
+        } else {
+            cams_mixed(size, seed)
+        };
+        let maps: Vec<Vec<f32>> = cams
+            .iter()
+            .map(|_| {
+                let (fu, fv, phase) = (
+                    rng.uniform(1.0, 4.0),
+                    rng.uniform(1.0, 4.0),
+                    rng.uniform(0.0, 6.3),
+                );
+                (0..size * size)
+                    .map(|i| {
+                        let (u, v) = ((i % size) as f64 / size as f64, (i / size) as f64);
+                        let v = v / size as f64;
+                        let wave = (fu * u * 6.3 + phase).sin() * (fv * v * 6.3).cos();
+                        (1.0 + 0.05 * wave + 0.01 * rng.next_f64()) as f32 / (size * size) as f32
+                    })
+                    .collect()
+            })
+            .collect();
+        assert_agree(&maps, &cams, size, &format!("flat, seed {seed}"));
+    }
+}
+
 #[test]
 fn search_at_full_size_finds_the_gt_point_like_the_dense_grid() {
     let cams = cube_cameras(224).unwrap();

@@ -3,9 +3,10 @@
 //! Best-first branch and bound over an octree of the voxel lattice: a cell's score is bounded by
 //! the mean over views of the heatmap maximum over the pixels its voxel centres can read (the
 //! bounding rectangle of its projected corners, widened by the bilinear taps, looked up in a
-//! max-pyramid). Cells are split until a single voxel, scored exactly, tops the queue; then no
-//! other voxel can score higher, so the answer equals the dense search (up to ties). Peaked
-//! heatmaps, the normal case, need a few thousand cell visits instead of 11.2M voxels.
+//! max-pyramid). Cells are split until they hold at most [`LEAF_VOXELS`] voxels, which are then
+//! scored exactly; once an exact voxel tops the queue no other voxel can score higher, so the
+//! answer equals the dense search (up to ties). Peaked heatmaps, the normal case, need a few
+//! thousand cell visits instead of 11.2M voxels.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -55,9 +56,10 @@ pub fn most_likely_point(
                 visited,
             ));
         }
-        if cell.is_voxel() {
-            let s = score_point(&views, cell.centre_point(grid));
-            heap.push(Entry::new(s, true, cell));
+        if cell.volume() <= LEAF_VOXELS {
+            let (s, voxel) = best_voxel(&views, &cell, grid);
+            visited += cell.volume();
+            heap.push(Entry::new(s, true, voxel));
             continue;
         }
         for child in cell.split() {
@@ -65,6 +67,30 @@ pub fn most_likely_point(
         }
     }
     unreachable!("the root cell always yields a voxel")
+}
+
+/// Cells of at most this many voxels are scored voxel by voxel instead of split further: at the
+/// bottom of the octree a voxel's bound costs eight corner projections per view where its
+/// exact score costs one, and near-flat heatmaps (an untrained network's) expand most small
+/// cells near the optimum anyway.
+const LEAF_VOXELS: usize = 64;
+
+/// The best voxel of `cell` and its score; at equal scores the lowest index, the queue's own
+/// tie order for exact voxels.
+fn best_voxel(views: &[ViewSampler], cell: &Cell, grid: usize) -> (f64, Cell) {
+    let mut best = (f64::NEG_INFINITY, *cell);
+    for x in cell.lo[0]..cell.hi[0] {
+        for y in cell.lo[1]..cell.hi[1] {
+            for z in cell.lo[2]..cell.hi[2] {
+                let voxel = Cell::new([x, y, z], [x + 1, y + 1, z + 1]);
+                let s = score_point(views, voxel.centre_point(grid));
+                if s > best.0 {
+                    best = (s, voxel);
+                }
+            }
+        }
+    }
+    best
 }
 
 /// Upper bound of one view's bilinear reads over the voxel centres of `cell`.
@@ -110,10 +136,6 @@ struct Cell {
 impl Cell {
     fn new(lo: [usize; 3], hi: [usize; 3]) -> Self {
         Cell { lo, hi }
-    }
-
-    fn is_voxel(&self) -> bool {
-        (0..3).all(|a| self.hi[a] - self.lo[a] == 1)
     }
 
     fn volume(&self) -> usize {
