@@ -147,7 +147,22 @@ pub struct StepTiming {
 
 /// Runs (or resumes) a supervised stage on `model` (created on an autodiff device), writing
 /// checkpoints and metrics under `run`. Returns the trained model and the last checkpoint.
+/// The steps run on rayon's pool ([`tvve_model::fused::on_compute_pool`]).
 pub fn train_supervised(
+    run: &Path,
+    config: &ModelConfig,
+    data: &Dataset,
+    model: Tvve,
+    options: &TrainOptions,
+    resume: bool,
+    on_step: impl FnMut(&StepReport) + Send,
+) -> Result<(Tvve, PathBuf), TrainError> {
+    tvve_model::fused::on_compute_pool(|| {
+        train_on_pool(run, config, data, model, options, resume, on_step)
+    })
+}
+
+fn train_on_pool(
     run: &Path,
     config: &ModelConfig,
     data: &Dataset,

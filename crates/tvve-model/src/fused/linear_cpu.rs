@@ -7,8 +7,10 @@
 //! Large products run as one rayon task per block of rows, each writing its bias rows and
 //! running a single-threaded `gemm` on them, so the bias pass is threaded too (it was the
 //! main thread's alone, ~1 % of a training step in `perf`) and the threads meet once per
-//! product instead of inside `gemm`. Blocks have a fixed size for a given shape, so the result
-//! does not depend on the number of threads.
+//! product instead of inside `gemm`. The weight gradient `x^T g` (a short, wide output summed
+//! over every row) is split over the rows instead, one partial sum per task, added in order.
+//! Blocks have a fixed size for a given shape, so the result does not depend on the number of
+//! threads.
 
 use rayon::prelude::*;
 
@@ -19,15 +21,26 @@ use super::simd::add_into;
 /// same choice).
 const PARALLEL_MACS: usize = 192 * 192 * 192;
 
-/// Multiply-adds a row block aims at: a few blocks per thread for the `small` model's layers,
-/// each still tall enough for `gemm`'s 16-row microkernel.
-const BLOCK_MACS: usize = 1 << 22;
+/// Multiply-adds a block aims at. Fewer, larger blocks pack the shared operand fewer times:
+/// alone on this machine's two cores, a `small` layer's `4704 x 128 x 128` product ran at 178
+/// GFLOP/s in 19 row blocks and 186-188 in 2-8; `x^T g` for its weight (`128 x 128 x 4704`)
+/// at 115 threaded inside `gemm` and 157 as two row halves.
+const BLOCK_MACS: usize = 1 << 24;
+
+/// How many blocks a product of `macs` multiply-adds is split into: a multiple of `multiple`
+/// (so that two or four threads get equal shares), one when it is small.
+fn block_count(macs: usize, multiple: usize) -> usize {
+    if macs < PARALLEL_MACS {
+        1
+    } else {
+        macs.div_ceil(BLOCK_MACS).next_multiple_of(multiple)
+    }
+}
 
 /// Rows per task for a product of `rows x k` by `k x n`: a multiple of 16, at least 64.
-fn block_rows(k: usize, n: usize) -> usize {
-    (BLOCK_MACS / (k * n).max(1))
-        .clamp(64, 1 << 20)
-        .next_multiple_of(16)
+fn block_rows(rows: usize, k: usize, n: usize) -> usize {
+    let blocks = block_count(rows.saturating_mul(k).saturating_mul(n), 4);
+    rows.div_ceil(blocks).max(64).next_multiple_of(16)
 }
 
 /// `dst[rows x n] = bias + a[rows x k] b[k x n]` (`bias` one row of `n`, repeated; none: no
@@ -46,7 +59,7 @@ unsafe fn row_blocked(
     bias: Option<&[f32]>,
 ) {
     let macs = rows.saturating_mul(n).saturating_mul(k);
-    let per = block_rows(k, n);
+    let per = block_rows(rows, k, n);
     // SAFETY (of the closure's body): rows `r0..r1` of `dst` are valid for writes, and `bias`
     // (when given) is written into each of them before the product accumulates onto it.
     let block = |d: *mut f32, r0: usize, r1: usize, parallel: bool| unsafe {
@@ -140,11 +153,10 @@ pub fn backward(
     if rows == 0 {
         return (Vec::new(), vec![0.0; d_in * d_out], db);
     }
-    let (mut dx, mut dw) = (uninit(rows * d_in), uninit(d_in * d_out));
-    let wide = d_in.saturating_mul(d_out).saturating_mul(rows) >= PARALLEL_MACS;
-    // SAFETY: `g` is `[rows, d_out]`, `W^T` is read from `w` as `[d_out, d_in]`, `x^T` from `x`
-    // as `[d_in, rows]`; each product writes every element of its destination.
-    unsafe {
+    let mut dx = uninit(rows * d_in);
+    // SAFETY: `g` is `[rows, d_out]` and `W^T` is read from `w` as `[d_out, d_in]`; the
+    // product writes every element of `dx`.
+    let dx = unsafe {
         row_blocked(
             (rows, d_in, d_out),
             dx.as_mut_ptr(),
@@ -152,20 +164,43 @@ pub fn backward(
             || Strided::transposed(w, 0, d_out),
             None,
         );
-        product(
-            (d_in, d_out, rows),
-            dw.as_mut_ptr(),
-            d_out,
-            Strided::transposed(x, 0, d_in),
-            Strided::rows(g, 0, d_out),
-            Product {
-                scale: 1.0,
-                accumulate: false,
-                parallel: wide,
-            },
-        );
-        (filled(dx, rows * d_in), filled(dw, d_in * d_out), db)
+        filled(dx, rows * d_in)
+    };
+    (dx, weight_gradient(x, g, rows, d_in, d_out), db)
+}
+
+/// `x^T g: [d_in, d_out]` for `x: [rows, d_in]` and `g: [rows, d_out]`, as partial sums over
+/// fixed blocks of rows (one single-threaded `gemm` each) added in block order.
+fn weight_gradient(x: &[f32], g: &[f32], rows: usize, d_in: usize, d_out: usize) -> Vec<f32> {
+    let len = d_in * d_out;
+    let blocks = block_count(rows.saturating_mul(len), 2).min(rows.div_ceil(64));
+    let per = rows.div_ceil(blocks);
+    let partials: Vec<Vec<f32>> = (0..rows.div_ceil(per))
+        .into_par_iter()
+        .map(|i| {
+            let (r0, r1) = (i * per, ((i + 1) * per).min(rows));
+            let mut part = uninit(len);
+            // SAFETY: rows `r0..r1` of `x` (read as `[d_in, r1 - r0]`) and of `g`
+            // (`[r1 - r0, d_out]`) are in bounds; the product writes all of `part`.
+            unsafe {
+                product(
+                    (d_in, d_out, r1 - r0),
+                    part.as_mut_ptr(),
+                    d_out,
+                    Strided::transposed(x, r0 * d_in, d_in),
+                    Strided::rows(g, r0 * d_out, d_out),
+                    Product::scaled(1.0),
+                );
+                filled(part, len)
+            }
+        })
+        .collect();
+    let mut parts = partials.into_iter();
+    let mut dw = parts.next().unwrap_or_else(|| vec![0.0; len]);
+    for p in parts {
+        add_into(&mut dw, &p);
     }
+    dw
 }
 
 #[cfg(test)]

@@ -19,6 +19,9 @@
 //! over the scores, no bias added afterwards. So are the MVT's convolutions ([`conv2d`]):
 //! `im2col` + `gemm` per image on every thread ([`conv_cpu`]).
 //!
+//! A step runs on rayon's pool ([`on_compute_pool`]), so that the kernels' parallel loops start
+//! from inside it.
+//!
 //! Here: the [`FusedOps`] trait and the tensor-level functions. Its implementations live beside
 //! it: `flex` (the kernels), `autodiff` (the backward nodes), `decomposed` (the standard-op
 //! bodies other backends run); `modules` has the burn-nn-compatible layers.
@@ -33,6 +36,7 @@ mod gemm;
 mod layer_norm_cpu;
 mod linear_cpu;
 mod modules;
+mod pool;
 mod simd;
 mod softmax_cpu;
 mod tanh_cpu;
@@ -52,6 +56,7 @@ use decomposed::{
     decomposed_linear_backward, decomposed_softmax_backward, decomposed_tanh_backward,
 };
 pub use modules::{LayerNorm, Linear};
+pub use pool::on_compute_pool;
 
 /// Ops of this crate that a backend runs as one kernel (with a hand-written backward under
 /// autodiff). The default bodies are the backend's own ops, so a backend without a fused

@@ -387,6 +387,15 @@ impl Tvve {
         observation: &Observation,
         options: &StepOptions,
     ) -> Result<(Action, ActTrace), ModelError> {
+        crate::fused::on_compute_pool(|| self.act_traced_on_pool(config, observation, options))
+    }
+
+    fn act_traced_on_pool(
+        &self,
+        config: &ModelConfig,
+        observation: &Observation,
+        options: &StepOptions,
+    ) -> Result<(Action, ActTrace), ModelError> {
         let mut timings = StageTimings::default();
         let device = self.device();
         let size = config.image_size;

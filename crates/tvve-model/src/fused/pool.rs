@@ -1,0 +1,13 @@
+//! Where a model step runs: on a thread of rayon's pool, so that the kernels' parallel loops
+//! start from inside the pool. Called from outside it (the program's main thread), every
+//! `par_iter` and threaded `gemm` of a step is injected into the pool's queue and the caller
+//! sleeps until a worker has run it, which costs a wake-up on each side per kernel; a step
+//! runs thousands of kernels. From a worker, the caller takes its share of the loop itself
+//! and the other threads steal the rest. `tvve bench train` (`small`, batch 8): +4 % samples
+//! per second (10.1-10.6 -> 10.5-11.0, three interleaved pairs).
+
+/// Runs `f` on a thread of rayon's current pool (in place when already on one) and returns its
+/// result.
+pub fn on_compute_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| f())
+}
