@@ -3,8 +3,8 @@
 //! `par_iter` and threaded `gemm` of a step is injected into the pool's queue and the caller
 //! sleeps until a worker has run it, which costs a wake-up on each side per kernel; a step
 //! runs thousands of kernels. From a worker, the caller takes its share of the loop itself
-//! and the other threads steal the rest. `tvve bench train` (`small`, batch 8): +4 % samples
-//! per second (10.1-10.6 -> 10.5-11.0, three interleaved pairs).
+//! and the other threads steal the rest. `tvve bench model --configs small`, three interleaved
+//! pairs: min 43.0-45.0 -> 39.7-40.9 ms; `tvve bench train` did not change beyond its noise.
 
 /// Runs `f` on a thread of rayon's current pool (in place when already on one) and returns its
 /// result.
