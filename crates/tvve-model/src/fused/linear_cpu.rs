@@ -272,6 +272,44 @@ mod tests {
         }
     }
 
+    /// Forward and backward are bit-identical on one, two and three threads: the blocks, and
+    /// the order the weight gradient's partial sums are added in, depend only on the shape.
+    /// (`gemm` sums `k` in equal chunks itself, so partial sums over blocks that fall on its
+    /// chunk boundaries round like one product: 1700 rows avoid that for 2 and 3 blocks.)
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let mut rng = tvve_geom::SeededRng::new(9);
+        let (rows, d_in, d_out) = (1700, 96, 160);
+        let mut draw =
+            |n: usize| -> Vec<f32> { (0..n).map(|_| rng.uniform(-1.0, 1.0) as f32).collect() };
+        let (x, w, b, g) = (
+            draw(rows * d_in),
+            draw(d_in * d_out),
+            draw(d_out),
+            draw(rows * d_out),
+        );
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                (
+                    super::forward(&x, &w, &b, d_in, d_out),
+                    super::backward(&x, &w, &g, d_in, d_out),
+                )
+            })
+        };
+        let one = run(1);
+        for threads in [2, 3] {
+            let other = run(threads);
+            assert_eq!(one.0, other.0, "y, {threads} threads");
+            assert_eq!(one.1.0, other.1.0, "dx, {threads} threads");
+            assert_eq!(one.1.1, other.1.1, "dW, {threads} threads");
+            assert_eq!(one.1.2, other.1.2, "db, {threads} threads");
+        }
+    }
+
     /// The standard-op backward (what the Vulkan backend runs) agrees with the kernel.
     #[test]
     fn the_decomposed_backward_matches_the_kernel() {
