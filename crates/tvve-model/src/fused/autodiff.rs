@@ -182,29 +182,13 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
     }
 
     fn fused_tanh(x: FloatTensor<Self>) -> FloatTensor<Self> {
-        #[derive(Debug)]
-        struct Tanh;
-
-        impl<B: FusedOps> Backward<B, 1> for Tanh {
-            /// The forward's output.
-            type State = FloatTensor<B>;
-
-            fn backward(
-                self,
-                ops: Ops<Self::State, 1>,
-                grads: &mut Gradients,
-                _checkpointer: &mut Checkpointer,
-            ) {
-                let y = ops.state;
-                unary::<B, _>(ops.parents, ops.node, grads, |g| {
-                    B::fused_tanh_backward(y, g)
-                });
-            }
-        }
-
         let guard = x.node();
         let y = B::fused_tanh(x.into_primitive());
-        match Tanh.prepare::<C>([guard]).compute_bound().stateful() {
+        match Elementwise(B::fused_tanh_backward)
+            .prepare::<C>([guard])
+            .compute_bound()
+            .stateful()
+        {
             OpsKind::Tracked(prep) => prep.finish(y.clone(), y),
             OpsKind::UnTracked(prep) => prep.finish(y),
         }
@@ -254,34 +238,38 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
     }
 
     fn fused_gelu(x: FloatTensor<Self>) -> FloatTensor<Self> {
-        #[derive(Debug)]
-        struct Gelu;
-
-        impl<B: FusedOps> Backward<B, 1> for Gelu {
-            /// The input.
-            type State = FloatTensor<B>;
-
-            fn backward(
-                self,
-                ops: Ops<Self::State, 1>,
-                grads: &mut Gradients,
-                _checkpointer: &mut Checkpointer,
-            ) {
-                let x = ops.state;
-                unary::<B, _>(ops.parents, ops.node, grads, |g| {
-                    B::fused_gelu_backward(x, g)
-                });
-            }
-        }
-
         let guard = x.node();
         let x = x.into_primitive();
-        match Gelu.prepare::<C>([guard]).compute_bound().stateful() {
+        match Elementwise(B::fused_gelu_backward)
+            .prepare::<C>([guard])
+            .compute_bound()
+            .stateful()
+        {
             OpsKind::Tracked(prep) => {
                 let y = B::fused_gelu(x.clone());
                 prep.finish(x, y)
             }
             OpsKind::UnTracked(prep) => prep.finish(B::fused_gelu(x)),
         }
+    }
+}
+
+/// The node of an element-wise op (GELU, `tanh`) whose gradient is `backward(kept, g)`, with
+/// `kept` the tensor the forward kept: GELU its input, `tanh` its output.
+struct Elementwise<B: FusedOps>(fn(FloatTensor<B>, FloatTensor<B>) -> FloatTensor<B>);
+
+impl<B: FusedOps> std::fmt::Debug for Elementwise<B> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Elementwise")
+    }
+}
+
+impl<B: FusedOps> Backward<B, 1> for Elementwise<B> {
+    /// The input or output the gradient is computed from.
+    type State = FloatTensor<B>;
+
+    fn backward(self, ops: Ops<Self::State, 1>, grads: &mut Gradients, _: &mut Checkpointer) {
+        let (kept, backward) = (ops.state, self.0);
+        unary::<B, _>(ops.parents, ops.node, grads, |g| backward(kept, g));
     }
 }

@@ -15,7 +15,7 @@
 use rayon::prelude::*;
 
 use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
-use super::simd::add_into;
+use super::simd::{add_into, sum_in_order};
 
 /// Products of at least this many multiply-adds are threaded (burn-flex's threshold for the
 /// same choice).
@@ -128,11 +128,7 @@ fn column_sums(g: &[f32], n: usize) -> Vec<f32> {
             s
         })
         .collect();
-    let mut sums = vec![0.0f32; n];
-    for p in partials {
-        add_into(&mut sums, &p);
-    }
-    sums
+    sum_in_order(partials, n)
 }
 
 /// The gradients `(dx, dW, db)` of [`forward`] from its input `x`, weight `w` and the output
@@ -195,12 +191,7 @@ fn weight_gradient(x: &[f32], g: &[f32], rows: usize, d_in: usize, d_out: usize)
             }
         })
         .collect();
-    let mut parts = partials.into_iter();
-    let mut dw = parts.next().unwrap_or_else(|| vec![0.0; len]);
-    for p in parts {
-        add_into(&mut dw, &p);
-    }
-    dw
+    sum_in_order(partials, len)
 }
 
 #[cfg(test)]

@@ -64,6 +64,17 @@ pub fn add_into(acc: &mut [f32], v: &[f32]) {
     }
 }
 
+/// The element-wise sum of per-task partial results of `len` elements, added in task order (a
+/// fixed order, so the sum does not depend on which thread computed which part).
+pub fn sum_in_order(partials: Vec<Vec<f32>>, len: usize) -> Vec<f32> {
+    let mut parts = partials.into_iter();
+    let mut sum = parts.next().unwrap_or_else(|| vec![0.0; len]);
+    for p in parts {
+        add_into(&mut sum, &p);
+    }
+    sum
+}
+
 /// `f(x chunk, y chunk)` over `chunk`-element pieces on rayon's threads, into a new buffer of
 /// `x.len()` (the element-wise kernels' forward).
 pub fn par_map(x: &[f32], chunk: usize, f: impl Fn(&[f32], &mut [f32]) + Sync) -> Vec<f32> {
