@@ -5,17 +5,56 @@
 //! `[batch, heads, tokens, dk]` and back (`swap_dims`), wrote the `[batch, heads, s1, s2]`
 //! scores three more times (the scale, the mask, the softmax), and paid burn-flex's zeroing
 //! and re-aligning copy of every product's output. Here a head's scores are written once by
-//! its product, masked and normalised in place, and read by the next product.
+//! its product into a per-thread buffer, masked and normalised in place, and read by the next
+//! product.
 //!
-//! Training keeps the probabilities `P` for the backward, which is the closed form per head
+//! Training does not keep the probabilities `P` (`[batch, heads, s1, s2]`: 47 MB per global
+//! layer of `small` at batch 8, written to fresh pages and read back cold, which ran the
+//! products that touch them at 35-53 GFLOP/s against 70-87 for the same shapes on warm
+//! buffers). It keeps each score row's max and `1 / sum` and the backward recomputes `P`
+//! bit for bit (one more `Q K^T` product per head), then takes the closed form per head
 //! (`S = scale Q K^T`, `P = softmax(S)`, `O = P V`):
 //! `dV = P^T dO`, `dP = dO V^T`, `dS = P (dP - rowsum(dP P))` (zero where masked),
 //! `dQ = scale dS K`, `dK = scale dS^T Q`.
 
+use std::cell::RefCell;
+
 use rayon::prelude::*;
 
 use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
-use super::softmax_cpu::{rows_backward_in_place, rows_exp_in_place, rows_in_place};
+use super::softmax_cpu::{
+    rows_backward_in_place, rows_exp_in_place, rows_from_stats, rows_in_place,
+};
+
+/// A thread's score buffers, kept between calls (rayon's workers live as long as the
+/// process): a fresh buffer per call cost page faults and cold cache lines. Each holds the
+/// largest head's scores the thread has seen (`small`: 1.4 MB, `paper`: 2.5 MB).
+#[derive(Default)]
+struct Scratch {
+    /// One head's scores, then probabilities.
+    scores: Vec<f32>,
+    /// One head's score gradients (backward).
+    dscores: Vec<f32>,
+    /// One head's `1 / sum` per query (inference).
+    rows: Vec<f32>,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// Runs `f` with this thread's [`Scratch`], `scores` with at least `len` elements of
+/// capacity, and `dscores` too if `backward` (their contents are not initialised: the products
+/// write them).
+fn with_scratch<R>(len: usize, backward: bool, f: impl FnOnce(&mut Scratch) -> R) -> R {
+    SCRATCH.with_borrow_mut(|s| {
+        s.scores.reserve(len);
+        if backward {
+            s.dscores.reserve(len);
+        }
+        f(s)
+    })
+}
 
 /// The score given to masked (query, key) pairs before the softmax (burn-nn's `min_float`).
 pub const MASKED_SCORE: f32 = -1.0e4;
@@ -131,90 +170,92 @@ fn check_inputs(dims: &AttentionDims, q: &[f32], k: &[f32], v: &[f32], mask: Opt
     }
 }
 
-/// The attention output `[batch, s1, heads * dk]`, and with `keep_probs` the probabilities
-/// `[batch, heads, s1, s2]` that [`backward`] needs (empty without).
+/// Floats of [`forward`]'s row statistics per head: a max and `1 / sum` per query.
+const STATS_PER_ROW: usize = 2;
+
+/// The attention output `[batch, s1, heads * dk]`, and with `keep_stats` the max and
+/// `1 / sum` of every score row, `[batch, heads, s1, 2]`, that [`backward`] needs (empty
+/// without).
 pub fn forward(
     dims: AttentionDims,
     (q, k, v): (&[f32], &[f32], &[f32]),
     mask: Option<Mask>,
-    keep_probs: bool,
+    keep_stats: bool,
 ) -> (Vec<f32>, Vec<f32>) {
     check_inputs(&dims, q, k, v, mask);
     let (d, dk, s1, s2) = (dims.d(), dims.dk, dims.s1, dims.s2);
     let out_len = dims.batch * s1 * d;
     let mut out = uninit(out_len);
     let out_ptr = SharedOut(out.as_mut_ptr());
-    let probs_len = dims.batch * dims.heads * dims.scores();
-    let mut probs = uninit(if keep_probs { probs_len } else { 0 });
-    let probs_ptr = SharedOut(probs.as_mut_ptr());
-    // Training keeps `P` normalised for the backward. Inference leaves the exponentials
+    let head_stats = s1 * STATS_PER_ROW;
+    let stats_len = dims.batch * dims.heads * head_stats;
+    let mut stats = uninit(if keep_stats { stats_len } else { 0 });
+    let stats_ptr = SharedOut(stats.as_mut_ptr());
+    // Training normalises `P` and keeps the row statistics. Inference leaves the exponentials
     // unnormalised and scales the head's `dk`-wide output rows by `1 / sum` afterwards, one
     // pass over `s1 * dk` values instead of `s1 * s2`.
-    let task = |t: usize, (scratch, inv): &mut (Vec<f32>, Vec<f32>)| {
-        let (b, h) = (t / dims.heads, t % dims.heads);
-        let p = if keep_probs {
-            // Task `t` owns the `t`-th score block of `probs`.
-            probs_ptr.at(t * dims.scores())
-        } else {
-            scratch.reserve(dims.scores());
-            scratch.as_mut_ptr()
-        };
-        let at = b * s1 * d + h * dk;
-        // SAFETY: `p` is valid for one score block, this task's own; the inputs were
-        // size-checked above. Task `t` then writes (and rescales) only head `h`'s columns of
-        // sample `b`'s rows of `out`.
-        unsafe {
-            let scores = head_scores(&dims, (b, h), (q, k), mask, p);
-            if keep_probs {
-                rows_in_place(scores, s2);
-            } else {
-                inv.resize(s1, 0.0);
-                rows_exp_in_place(scores, s2, inv);
-            }
-            product(
-                (s1, dk, s2),
-                out_ptr.at(at),
-                d,
-                Strided::rows(scores, 0, s2),
-                Strided::rows(v, b * s2 * d + h * dk, d),
-                Product::scaled(1.0),
-            );
-            if !keep_probs {
-                for (i, &w) in inv.iter().enumerate() {
+    let task = |t: usize| {
+        with_scratch(dims.scores(), false, |scratch| {
+            let (b, h) = (t / dims.heads, t % dims.heads);
+            let at = b * s1 * d + h * dk;
+            // SAFETY: the scratch holds one score block, this thread's own; the inputs were
+            // size-checked above. Task `t` then writes (and rescales) only head `h`'s columns
+            // of sample `b`'s rows of `out`, and only its own block of `stats`.
+            unsafe {
+                let p = scratch.scores.as_mut_ptr();
+                let scores = head_scores(&dims, (b, h), (q, k), mask, p);
+                let inv = if keep_stats {
+                    let rows =
+                        std::slice::from_raw_parts_mut(stats_ptr.at(t * head_stats), head_stats);
+                    rows_in_place(scores, s2, rows);
+                    None
+                } else {
+                    scratch.rows.resize(s1, 0.0);
+                    rows_exp_in_place(scores, s2, &mut scratch.rows);
+                    Some(&scratch.rows)
+                };
+                product(
+                    (s1, dk, s2),
+                    out_ptr.at(at),
+                    d,
+                    Strided::rows(scores, 0, s2),
+                    Strided::rows(v, b * s2 * d + h * dk, d),
+                    Product::scaled(1.0),
+                );
+                for (i, &w) in inv.into_iter().flatten().enumerate() {
                     let row = std::slice::from_raw_parts_mut(out_ptr.at(at + i * d), dk);
                     for o in row {
                         *o *= w;
                     }
                 }
             }
-        }
+        })
     };
-    (0..dims.batch * dims.heads)
-        .into_par_iter()
-        .for_each_init(|| (Vec::new(), Vec::new()), |scratch, t| task(t, scratch));
-    // SAFETY: the tasks covered every (sample, head): all of `out`, and all of `probs` if kept
-    // (otherwise it stays empty).
+    (0..dims.batch * dims.heads).into_par_iter().for_each(task);
+    // SAFETY: the tasks covered every (sample, head): all of `out`, and all of `stats` if
+    // kept (otherwise it stays empty).
     unsafe {
-        let probs_len = if keep_probs { probs_len } else { 0 };
-        (filled(out, out_len), filled(probs, probs_len))
+        let stats_len = if keep_stats { stats_len } else { 0 };
+        (filled(out, out_len), filled(stats, stats_len))
     }
 }
 
-/// The gradients `(dq, dk, dv)` of [`forward`] from its inputs, its probabilities `p` and the
-/// output gradient `g` (`[batch, s1, heads * dk]`).
+/// The gradients `(dq, dk, dv)` of [`forward`] from its inputs, its row statistics `stats`
+/// and the output gradient `g` (`[batch, s1, heads * dk]`).
 pub fn backward(
     dims: AttentionDims,
     (q, k, v): (&[f32], &[f32], &[f32]),
-    p: &[f32],
+    stats: &[f32],
     mask: Option<Mask>,
     g: &[f32],
 ) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
     check_inputs(&dims, q, k, v, mask);
     assert_eq!(g.len(), q.len(), "attention backward: gradient size");
+    let head_stats = dims.s1 * STATS_PER_ROW;
     assert_eq!(
-        p.len(),
-        dims.batch * dims.heads * dims.scores(),
-        "attention backward: probabilities size"
+        stats.len(),
+        dims.batch * dims.heads * head_stats,
+        "attention backward: row statistics size"
     );
     let (d, dk, s1, s2) = (dims.d(), dims.dk, dims.s1, dims.s2);
     let (mut dq, mut dkey, mut dv) = (uninit(q.len()), uninit(k.len()), uninit(v.len()));
@@ -223,54 +264,55 @@ pub fn backward(
         SharedOut(dkey.as_mut_ptr()),
         SharedOut(dv.as_mut_ptr()),
     );
-    let task = |t: usize, ds: &mut Vec<f32>| {
-        let (b, h) = (t / dims.heads, t % dims.heads);
-        let (dq_ptr, dk_ptr, dv_ptr) = ptrs;
-        let ph = &p[t * dims.scores()..][..dims.scores()];
-        let (at1, at2) = (b * s1 * d + h * dk, b * s2 * d + h * dk);
-        let plain = Product::scaled(1.0);
-        let scaled = Product::scaled(dims.scale());
-        ds.reserve(dims.scores());
-        // SAFETY: each destination block is head `h`'s columns of sample `b`'s rows, written
-        // by this task only; `ds` holds one score block, filled by its product before use.
-        unsafe {
-            let dv_h = dv_ptr.at(at2);
-            product(
-                (s2, dk, s1),
-                dv_h,
-                d,
-                Strided::transposed(ph, 0, s2),
-                Strided::rows(g, at1, d),
-                plain,
-            );
-            let gv = (Strided::rows(g, at1, d), Strided::transposed(v, at2, d));
-            product((s1, s2, dk), ds.as_mut_ptr(), s2, gv.0, gv.1, plain);
-            let dscores = std::slice::from_raw_parts_mut(ds.as_mut_ptr(), dims.scores());
-            rows_backward_in_place(ph, dscores, s2);
-            fill_masked(&dims, b, dscores, mask, 0.0);
-            let dscores = &*dscores;
-            let (dq_h, dk_h) = (dq_ptr.at(at1), dk_ptr.at(at2));
-            product(
-                (s1, dk, s2),
-                dq_h,
-                d,
-                Strided::rows(dscores, 0, s2),
-                Strided::rows(k, at2, d),
-                scaled,
-            );
-            product(
-                (s2, dk, s1),
-                dk_h,
-                d,
-                Strided::transposed(dscores, 0, s2),
-                Strided::rows(q, at1, d),
-                scaled,
-            );
-        }
+    let task = |t: usize| {
+        with_scratch(dims.scores(), true, |scratch| {
+            let (b, h) = (t / dims.heads, t % dims.heads);
+            let (dq_ptr, dk_ptr, dv_ptr) = ptrs;
+            let (at1, at2) = (b * s1 * d + h * dk, b * s2 * d + h * dk);
+            let row_stats = &stats[t * head_stats..][..head_stats];
+            // SAFETY: each destination block is head `h`'s columns of sample `b`'s rows,
+            // written by this task only; the scratch buffers hold one score block each, this
+            // thread's own, filled by their products before use.
+            unsafe {
+                let p = scratch.scores.as_mut_ptr();
+                let ph = head_scores(&dims, (b, h), (q, k), mask, p);
+                rows_from_stats(ph, s2, row_stats);
+                let ph = &*ph;
+                product(
+                    (s2, dk, s1),
+                    dv_ptr.at(at2),
+                    d,
+                    Strided::transposed(ph, 0, s2),
+                    Strided::rows(g, at1, d),
+                    Product::scaled(1.0),
+                );
+                let ds = scratch.dscores.as_mut_ptr();
+                let gv = (Strided::rows(g, at1, d), Strided::transposed(v, at2, d));
+                product((s1, s2, dk), ds, s2, gv.0, gv.1, Product::scaled(1.0));
+                let dscores = std::slice::from_raw_parts_mut(ds, dims.scores());
+                rows_backward_in_place(ph, dscores, s2);
+                fill_masked(&dims, b, dscores, mask, 0.0);
+                let dscores = &*dscores;
+                product(
+                    (s1, dk, s2),
+                    dq_ptr.at(at1),
+                    d,
+                    Strided::rows(dscores, 0, s2),
+                    Strided::rows(k, at2, d),
+                    Product::scaled(dims.scale()),
+                );
+                product(
+                    (s2, dk, s1),
+                    dk_ptr.at(at2),
+                    d,
+                    Strided::transposed(dscores, 0, s2),
+                    Strided::rows(q, at1, d),
+                    Product::scaled(dims.scale()),
+                );
+            }
+        })
     };
-    (0..dims.batch * dims.heads)
-        .into_par_iter()
-        .for_each_init(Vec::new, |ds, t| task(t, ds));
+    (0..dims.batch * dims.heads).into_par_iter().for_each(task);
     // SAFETY: the tasks covered every (sample, head), so every element of each gradient.
     unsafe {
         (
@@ -284,6 +326,7 @@ pub fn backward(
 #[cfg(test)]
 mod tests {
     use burn::backend::Flex;
+    use burn::backend::TensorMetadata;
     use burn::backend::flex::FlexTensor;
     use burn::tensor::{Bool, Device, Distribution, Tensor, TensorData, activation};
 
@@ -377,8 +420,9 @@ mod tests {
         t.into_data().try_to_vec::<f32>().unwrap()
     }
 
-    /// The standard-op bodies (what the Vulkan backend runs) agree with the kernel, forward
-    /// (with and without the probabilities kept), probabilities and backward.
+    /// The standard-op bodies (what the Vulkan backend runs) agree with the kernel: the
+    /// forward (training and inference paths) and the backward, both from the kernel's row
+    /// statistics and from the decomposed form's probabilities.
     #[test]
     fn the_decomposed_bodies_match_the_kernel() {
         let mut rng = tvve_geom::SeededRng::new(9);
@@ -403,34 +447,43 @@ mod tests {
                 )
             };
             let (qt, kt, vt) = inputs();
-            let (out_k, p_k) =
-                <Flex as FusedOps>::fused_attention_with_probs(qt, kt, vt, mask.clone(), heads);
+            let (out_k, stats) =
+                <Flex as FusedOps>::fused_attention_for_backward(qt, kt, vt, mask.clone(), heads);
+            assert_eq!(stats.shape().dims::<3>(), [b * heads, s1, 2]);
             let (qt, kt, vt) = inputs();
             let (out_d, p_d) = decomposed_attention::<Flex>(qt, kt, vt, mask.clone(), heads);
             let (qt, kt, vt) = inputs();
-            // The inference path (no probabilities kept) normalises the output rows instead.
+            // The inference path (no statistics kept) normalises the output rows instead.
             let out_i = <Flex as FusedOps>::fused_attention(qt, kt, vt, mask.clone(), heads);
-            let (p_k, p_d, out_d) = (values(p_k), values(p_d), values(out_d));
+            let out_d = values(out_d);
             close(&values(out_k), &out_d, 1e-5, "output");
             close(&values(out_i), &out_d, 1e-5, "inference output");
-            close(&p_k, &p_d, 1e-6, "probabilities");
-            let (qt, kt, vt) = inputs();
-            let p = FlexTensor::from_data(TensorData::new(p_k, [b, heads, s1, s2]));
             let gt = flex(g.clone(), [b, s1, d]);
-            let kernel = <Flex as FusedOps>::fused_attention_backward(
-                qt,
-                kt,
-                vt,
-                p.clone(),
+            let (qt, kt, vt) = inputs();
+            let standard = decomposed_attention_backward::<Flex>(
+                [qt, kt, vt],
+                p_d.clone(),
                 mask.clone(),
                 gt.clone(),
                 heads,
             );
-            let (qt, kt, vt) = inputs();
-            let standard = decomposed_attention_backward::<Flex>([qt, kt, vt], p, mask, gt, heads);
-            close(&values(kernel.0), &values(standard.0), 1e-5, "dq");
-            close(&values(kernel.1), &values(standard.1), 1e-5, "dk");
-            close(&values(kernel.2), &values(standard.2), 1e-5, "dv");
+            let standard = [standard.0, standard.1, standard.2].map(values);
+            for (saved, what) in [(stats, "statistics"), (p_d, "probabilities")] {
+                let (qt, kt, vt) = inputs();
+                let ours = <Flex as FusedOps>::fused_attention_backward(
+                    qt,
+                    kt,
+                    vt,
+                    saved,
+                    mask.clone(),
+                    gt.clone(),
+                    heads,
+                );
+                let ours = [ours.0, ours.1, ours.2].map(values);
+                for (i, name) in ["dq", "dk", "dv"].iter().enumerate() {
+                    close(&ours[i], &standard[i], 1e-5, &format!("{name} from {what}"));
+                }
+            }
         }
     }
 }

@@ -63,7 +63,7 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
         #[derive(Debug)]
         struct AttentionOp;
 
-        /// The inputs, the forward's probabilities, the mask and the number of heads.
+        /// The inputs, what the forward kept for the backward, the mask and the number of heads.
         type AttentionState<B> = ([FloatTensor<B>; 3], FloatTensor<B>, BoolTensor<B>, usize);
 
         impl<B: FusedOps> Backward<B, 3> for AttentionOp {
@@ -86,7 +86,7 @@ impl<B: FusedOps, C: CheckpointStrategy> FusedOps for Autodiff<B, C> {
         let (q, k, v) = (q.into_primitive(), k.into_primitive(), v.into_primitive());
         match AttentionOp.prepare::<C>(nodes).compute_bound().stateful() {
             OpsKind::Tracked(prep) => {
-                let (out, p) = B::fused_attention_with_probs(
+                let (out, p) = B::fused_attention_for_backward(
                     q.clone(),
                     k.clone(),
                     v.clone(),

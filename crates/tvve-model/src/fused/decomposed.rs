@@ -108,7 +108,7 @@ fn expand_mask<B: Backend>(mask: BoolTensor<B>, scores: &FloatTensor<B>) -> Bool
     B::bool_expand(B::bool_reshape(mask, [b, 1, rows, s2].into()), shape)
 }
 
-/// [`FusedOps::fused_attention_with_probs`] from the backend's standard ops (burn-nn's
+/// [`FusedOps::fused_attention_for_backward`] from the backend's standard ops (burn-nn's
 /// `MultiHeadAttention` without its projections).
 pub(super) fn decomposed_attention<B: FusedOps>(
     q: FloatTensor<B>,

@@ -146,13 +146,14 @@ impl AttentionCall {
         tensor(out, self.output_shape())
     }
 
-    /// The output and the probabilities `[batch, heads, s1, s2]` (training).
-    fn output_and_probs(&self) -> (FlexTensor, FlexTensor) {
-        let (out, probs) = attention_cpu::forward(self.dims, self.operands(), self.mask(), true);
+    /// The output and the score rows' statistics (training), `[batch * heads, s1, 2]`:
+    /// each row's max and `1 / sum`.
+    fn output_and_stats(&self) -> (FlexTensor, FlexTensor) {
+        let (out, stats) = attention_cpu::forward(self.dims, self.operands(), self.mask(), true);
         let d = &self.dims;
         (
             tensor(out, self.output_shape()),
-            tensor(probs, [d.batch, d.heads, d.s1, d.s2]),
+            tensor(stats, [d.batch * d.heads, d.s1, 2]),
         )
     }
 }
@@ -321,7 +322,7 @@ impl FusedOps for Flex {
         }
     }
 
-    fn fused_attention_with_probs(
+    fn fused_attention_for_backward(
         q: FlexTensor,
         k: FlexTensor,
         v: FlexTensor,
@@ -329,28 +330,35 @@ impl FusedOps for Flex {
         heads: usize,
     ) -> (FlexTensor, FlexTensor) {
         match AttentionCall::new(&q, &k, &v, &mask, heads) {
-            Some(call) => call.output_and_probs(),
+            Some(call) => call.output_and_stats(),
             None => decomposed_attention::<Self>(q, k, v, mask, heads),
         }
     }
 
+    /// Takes the kernel's row statistics (rank 3, see [`AttentionCall::output_and_stats`]) or
+    /// the decomposed form's probabilities (rank 4).
     fn fused_attention_backward(
         q: FlexTensor,
         k: FlexTensor,
         v: FlexTensor,
-        p: FlexTensor,
+        saved: FlexTensor,
         mask: FlexTensor,
         g: FlexTensor,
         heads: usize,
     ) -> (FlexTensor, FlexTensor, FlexTensor) {
+        let has_stats = saved.shape().num_dims() == 3;
         let call = AttentionCall::new(&q, &k, &v, &mask, heads);
         let shapes_match = g.shape() == q.shape();
-        match (call, contiguous_f32(p.clone()), contiguous_f32(g.clone())) {
-            (Some(call), Some((p, rp)), Some((g, rg))) if shapes_match => {
+        match (
+            call,
+            contiguous_f32(saved.clone()),
+            contiguous_f32(g.clone()),
+        ) {
+            (Some(call), Some((st, rs)), Some((g, rg))) if shapes_match && has_stats => {
                 let (dq, dk, dv) = attention_cpu::backward(
                     call.dims,
                     call.operands(),
-                    &p.storage::<f32>()[rp],
+                    &st.storage::<f32>()[rs],
                     call.mask(),
                     &g.storage::<f32>()[rg],
                 );
@@ -360,7 +368,23 @@ impl FusedOps for Flex {
                     tensor(dv, v.shape()),
                 )
             }
-            _ => decomposed_attention_backward::<Self>([q, k, v], p, mask, g, heads),
+            _ => {
+                // The kernel's statistics without the kernel (not reachable for inputs its
+                // forward took): the probabilities again from the decomposed form.
+                let p = if has_stats {
+                    decomposed_attention::<Self>(
+                        q.clone(),
+                        k.clone(),
+                        v.clone(),
+                        mask.clone(),
+                        heads,
+                    )
+                    .1
+                } else {
+                    saved
+                };
+                decomposed_attention_backward::<Self>([q, k, v], p, mask, g, heads)
+            }
         }
     }
 

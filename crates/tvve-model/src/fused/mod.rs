@@ -147,9 +147,10 @@ pub trait FusedOps: Backend {
         decomposed_attention::<Self>(q, k, v, mask, heads).0
     }
 
-    /// [`FusedOps::fused_attention`] for training: the output and the probabilities
-    /// `[batch, heads, s1, s2]`, which the backward needs.
-    fn fused_attention_with_probs(
+    /// [`FusedOps::fused_attention`] for training: the output and what the backward needs.
+    /// Here the probabilities `[batch, heads, s1, s2]`; a backend may keep less (the `flex`
+    /// kernel keeps each score row's max and `1 / sum` and recomputes them).
+    fn fused_attention_for_backward(
         q: FloatTensor<Self>,
         k: FloatTensor<Self>,
         v: FloatTensor<Self>,
@@ -159,18 +160,18 @@ pub trait FusedOps: Backend {
         decomposed_attention::<Self>(q, k, v, mask, heads)
     }
 
-    /// The gradients `(dq, dk, dv)` of an attention from its inputs, the forward's
-    /// probabilities `p` and the output gradient `g`.
+    /// The gradients `(dq, dk, dv)` of an attention from its inputs, what the forward kept
+    /// (`saved`, from [`FusedOps::fused_attention_for_backward`]) and the output gradient `g`.
     fn fused_attention_backward(
         q: FloatTensor<Self>,
         k: FloatTensor<Self>,
         v: FloatTensor<Self>,
-        p: FloatTensor<Self>,
+        saved: FloatTensor<Self>,
         mask: BoolTensor<Self>,
         g: FloatTensor<Self>,
         heads: usize,
     ) -> (FloatTensor<Self>, FloatTensor<Self>, FloatTensor<Self>) {
-        decomposed_attention_backward::<Self>([q, k, v], p, mask, g, heads)
+        decomposed_attention_backward::<Self>([q, k, v], saved, mask, g, heads)
     }
 
     /// `x w + b` over the last axis of `x: [..., d_in]`, with `w: [d_in, d_out]` and

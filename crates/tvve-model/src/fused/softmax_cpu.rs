@@ -43,16 +43,17 @@ pub fn exp_f32(x: f32) -> f32 {
     if x < -87.3 { 0.0 } else { e }
 }
 
-/// `row <- exp(row - max(row))`, returning the sum of the new values. Two simple passes
-/// (exponentials, then [`sum_of`]): written as one loop with lane accumulators, the compiler
-/// no longer vectorised the exponential (`perf`: 15 % of a `small` inference step, from 8.5 %).
+/// `row <- exp(row - max(row))`, returning the max and the sum of the new values. Two simple
+/// passes (exponentials, then [`sum_of`]): written as one loop with lane accumulators, the
+/// compiler no longer vectorised the exponential (`perf`: 15 % of a `small` inference step,
+/// from 8.5 %).
 #[inline(always)]
-fn exp_shifted_sum(row: &mut [f32]) -> f32 {
+fn exp_shifted_sum(row: &mut [f32]) -> (f32, f32) {
     let m = max_of(row);
     for v in row.iter_mut() {
         *v = exp_f32(*v - m);
     }
-    sum_of(row)
+    (m, sum_of(row))
 }
 
 dispatched! {
@@ -60,7 +61,7 @@ dispatched! {
     fn rows_forward(x: &[f32], y: &mut [f32], len: usize) {
         for (xr, yr) in x.chunks_exact(len).zip(y.chunks_exact_mut(len)) {
             yr.copy_from_slice(xr);
-            let inv = 1.0 / exp_shifted_sum(yr);
+            let inv = 1.0 / exp_shifted_sum(yr).1;
             for o in yr.iter_mut() {
                 *o *= inv;
             }
@@ -131,12 +132,29 @@ dispatched! {
 }
 
 dispatched! {
-    /// Softmax of each contiguous row of `len` values, in place (the attention kernel's scores).
-    pub(super) fn rows_in_place(s: &mut [f32], len: usize) {
-        for row in s.chunks_exact_mut(len) {
-            let inv = 1.0 / exp_shifted_sum(row);
+    /// Softmax of each contiguous row of `len` values, in place (the attention kernel's
+    /// scores), with each row's max and `1 / sum` written to `stats` (two values per row):
+    /// what [`rows_from_stats`] needs to give the same probabilities again.
+    pub(super) fn rows_in_place(s: &mut [f32], len: usize, stats: &mut [f32]) {
+        for (row, st) in s.chunks_exact_mut(len).zip(stats.chunks_exact_mut(2)) {
+            let (m, sum) = exp_shifted_sum(row);
+            let inv = 1.0 / sum;
             for v in row.iter_mut() {
                 *v *= inv;
+            }
+            (st[0], st[1]) = (m, inv);
+        }
+    }
+}
+
+dispatched! {
+    /// The probabilities of [`rows_in_place`] again, from the same scores and its `stats`:
+    /// `exp(s - max) * (1 / sum)`, the same two roundings, so bit for bit the same values.
+    pub(super) fn rows_from_stats(s: &mut [f32], len: usize, stats: &[f32]) {
+        for (row, st) in s.chunks_exact_mut(len).zip(stats.chunks_exact(2)) {
+            let (m, inv) = (st[0], st[1]);
+            for v in row.iter_mut() {
+                *v = exp_f32(*v - m) * inv;
             }
         }
     }
@@ -148,7 +166,7 @@ dispatched! {
     /// `dk`-wide output rows by `inv` instead of its `s2`-wide score rows.
     pub(super) fn rows_exp_in_place(s: &mut [f32], len: usize, inv: &mut [f32]) {
         for (row, i) in s.chunks_exact_mut(len).zip(inv.iter_mut()) {
-            *i = 1.0 / exp_shifted_sum(row);
+            *i = 1.0 / exp_shifted_sum(row).1;
         }
     }
 }
@@ -254,6 +272,25 @@ mod tests {
                         prop_assert!((dx[at(k)] as f64 - want_dx).abs() < 1e-6);
                     }
                 }
+            }
+        }
+    }
+
+    proptest! {
+        /// The attention backward's recomputed probabilities are the forward's, bit for bit
+        /// (its gradients then match what keeping the probabilities gave).
+        #[test]
+        fn probabilities_from_stats_are_bit_identical(
+            rows in 1usize..6, len in 1usize..40, seed in 0u64..1000,
+        ) {
+            let mut rng = tvve_geom::SeededRng::new(seed);
+            let scores: Vec<f32> = (0..rows * len).map(|_| rng.uniform(-30.0, 30.0) as f32).collect();
+            let (mut p, mut stats) = (scores.clone(), vec![0.0; 2 * rows]);
+            rows_in_place(&mut p, len, &mut stats);
+            let mut again = scores;
+            rows_from_stats(&mut again, len, &stats);
+            for (a, b) in p.iter().zip(&again) {
+                prop_assert_eq!(a.to_bits(), b.to_bits());
             }
         }
     }
