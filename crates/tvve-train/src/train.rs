@@ -1,19 +1,23 @@
 //! The supervised stages: stage 1 (fixed views, everything but MVEP learns) and stage 3 (MVEP's
 //! deterministic views, MVEP frozen), with LAMB (weight decay 1e-4), warm-up + cosine, zoom
-//! noise, augmentation and teacher-forcing noise, held-out validation every N steps (the best
+//! noise, augmentation and teacher-forcing noise, each batch in parts on replicas of the model
+//! run concurrently ([`batch_pass`]), held-out validation every N steps (the best
 //! checkpoint kept beside the latest), checkpoints every N steps and at the end, exact resume.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use burn::module::Module;
-use burn::optim::{GradientsParams, LambConfig};
+use burn::module::{Module, ModuleMapper, Param};
+use burn::optim::{GradientsAccumulator, GradientsParams, LambConfig};
+use burn::tensor::Tensor;
+use rayon::prelude::*;
 use serde_json::json;
 use tvve_data::TrainingSample;
 use tvve_geom::SceneBounds;
 use tvve_model::ModelConfig;
-use tvve_model::pipeline::{StepOptions, Tvve, ViewSource};
+use tvve_model::pipeline::{ActionTarget, Observation, StepOptions, Tvve, ViewSource};
+use tvve_model::taskmoe::RoutingStats;
 
 use crate::TrainError;
 use crate::checkpoint::{self, TrainState};
@@ -67,6 +71,12 @@ pub struct TrainOptions {
     pub stop_at: Option<usize>,
     /// Held-out validation, if any.
     pub validation: Option<Validation>,
+    /// Parts the batch is split into, each run forward and backward on its own replica of the
+    /// model, concurrently where threads allow, their gradients averaged by size (as
+    /// data-parallel training averages them over devices). 2 by default: on two cores each
+    /// part keeps one core busy through the serial stretches of the other's step. 1 runs the
+    /// batch as one graph. The split depends on this number only, never on the thread count.
+    pub micro_batches: usize,
 }
 
 /// Held-out samples and how often to evaluate them.
@@ -93,6 +103,7 @@ impl TrainOptions {
             bounds: SceneBounds::RLBENCH,
             stop_at: None,
             validation: None,
+            micro_batches: 2,
         }
     }
 
@@ -234,11 +245,14 @@ fn train_on_pool(
             bounds: options.bounds,
             teacher_noise: true,
         };
-        let out = model.losses(config, &obs, &targets, &step_options)?;
-        let components = out.losses.means();
-        let total = out.losses.total();
-        let loss = total.clone().into_scalar::<f32>() as f64;
-        for &(name, value) in components.iter().chain([("total", loss)].iter()) {
+        let pass = batch_pass(
+            &model,
+            config,
+            (&obs, &targets),
+            &step_options,
+            options.micro_batches,
+        )?;
+        for &(name, value) in pass.components.iter().chain([("total", pass.loss)].iter()) {
             if !value.is_finite() {
                 return Err(TrainError::NonFinite {
                     stage,
@@ -248,23 +262,22 @@ fn train_on_pool(
                 });
             }
         }
-        let forward_s = t.elapsed().as_secs_f64() - data_s;
+        let (loss, components) = (pass.loss, pass.components);
         let lr = schedule.at(step);
-        let grads = GradientsParams::from_grads(total.backward(), &model);
-        let backward_s = t.elapsed().as_secs_f64() - data_s - forward_s;
-        model = optim.step(lr, model, grads);
+        let t_opt = Instant::now();
+        model = optim.step(lr, model, pass.grads);
         let timing = StepTiming {
             data: data_s,
-            forward: forward_s,
-            backward: backward_s,
-            optimizer: t.elapsed().as_secs_f64() - data_s - forward_s - backward_s,
+            forward: pass.forward,
+            backward: pass.backward,
+            optimizer: t_opt.elapsed().as_secs_f64(),
         };
         let mut record = json!({
             "stage": stage,
             "step": step,
             "lr": lr,
             "loss": loss,
-            "heatmap_floor": out.losses.heatmap_floor.clone().mean().into_scalar::<f32>(),
+            "heatmap_floor": pass.heatmap_floor,
             "seconds": t.elapsed().as_secs_f64(),
             // Where the step's time went: host batch assembly (augmentation, language), the
             // forward pass with its host rendering, backward, and the optimiser.
@@ -272,7 +285,7 @@ fn train_on_pool(
             "seconds_forward": timing.forward,
             "seconds_backward": timing.backward,
             "seconds_optimizer": timing.optimizer,
-            "routing": routing_json(&out.routing, &data.tasks),
+            "routing": routing_json(&pass.routing, &data.tasks),
         });
         for (name, value) in &components {
             record[*name] = json!(value);
@@ -350,4 +363,174 @@ fn train_on_pool(
         })?,
     };
     Ok((model, last))
+}
+
+/// `len` samples in `parts` contiguous ranges, as equal as possible (the first ones one
+/// longer), none empty.
+fn split_batch(len: usize, parts: usize) -> Vec<std::ops::Range<usize>> {
+    let parts = parts.clamp(1, len.max(1));
+    let (size, extra) = (len / parts, len % parts);
+    let mut start = 0;
+    (0..parts)
+        .map(|i| {
+            let end = start + size + usize::from(i < extra);
+            let range = start..end;
+            start = end;
+            range
+        })
+        .collect()
+}
+
+/// One step's forward and backward pass over (part of) a batch.
+pub struct Pass {
+    /// The gradients of the batch-mean loss.
+    pub grads: GradientsParams,
+    /// The total loss (host value).
+    pub loss: f64,
+    /// Its components, by name.
+    pub components: Vec<(&'static str, f64)>,
+    /// The mean heatmap floor (the soft targets' entropy).
+    pub heatmap_floor: f64,
+    /// Routing counts of the two MVTs' TaskMoE layers.
+    pub routing: [RoutingStats; 2],
+    /// The part's share of the batch (1 for a whole batch).
+    pub weight: f64,
+    /// Seconds of the forward (with its host rendering) and of the backward; the longest
+    /// part's when the parts ran concurrently.
+    pub forward: f64,
+    /// See `forward`.
+    pub backward: f64,
+}
+
+/// The losses of a batch and their gradients, in `micro_batches` parts
+/// ([`TrainOptions::micro_batches`]): each part on its own replica of `model`, the parts
+/// concurrently on rayon's pool, part `i` with the seed `mix(options.seed, i, 0)`. With 1 part
+/// the batch runs as one graph with `options.seed`.
+pub fn batch_pass(
+    model: &Tvve,
+    config: &ModelConfig,
+    (obs, targets): (&[Observation], &[ActionTarget]),
+    options: &StepOptions,
+    micro_batches: usize,
+) -> Result<Pass, TrainError> {
+    if micro_batches <= 1 {
+        return forward_backward(model, config, obs, targets, options, None);
+    }
+    let passes = split_batch(obs.len(), micro_batches)
+        .par_iter()
+        .enumerate()
+        .map(|(i, range)| {
+            let options = StepOptions {
+                seed: mix(options.seed, i as u64, 0),
+                ..options.clone()
+            };
+            let weight = range.len() as f64 / obs.len() as f64;
+            let (o, t) = (&obs[range.clone()], &targets[range.clone()]);
+            forward_backward(model, config, o, t, &options, Some(weight))
+        })
+        .collect::<Result<Vec<_>, TrainError>>()?;
+    Ok(Pass::combine(passes, model))
+}
+
+/// Gives every parameter a new autodiff leaf with the same id, value and gradient setting: a
+/// replica of a model whose graphs share nothing with the original's or another replica's.
+/// burn locks one graph for a whole backward and merges the graphs of ops that share a leaf, so
+/// parts on shared leaves would run their backwards one at a time. (`Module::fork` does the same
+/// through `to_device`, an autodiff op on the old leaf that is never backpropagated: its graph
+/// entries were never freed, and each step's sweep over them grew with the steps.)
+struct NewLeaves;
+
+impl ModuleMapper for NewLeaves {
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        param.map(|t| {
+            let grad = t.is_require_grad();
+            let t = t.detach();
+            if grad { t.require_grad() } else { t }
+        })
+    }
+}
+
+/// The losses of `obs` and their gradients. With a `weight` (a part of a larger batch) the pass
+/// runs on a replica of `model` ([`NewLeaves`]), so that concurrent parts build separate
+/// graphs, and the gradients are of `weight * loss`, so that the parts' gradients sum to the
+/// batch mean's.
+fn forward_backward(
+    model: &Tvve,
+    config: &ModelConfig,
+    obs: &[Observation],
+    targets: &[ActionTarget],
+    options: &StepOptions,
+    weight: Option<f64>,
+) -> Result<Pass, TrainError> {
+    let t = Instant::now();
+    let replica;
+    let model = match weight {
+        Some(_) => {
+            replica = model.clone().map(&mut NewLeaves);
+            &replica
+        }
+        None => model,
+    };
+    let out = model.losses(config, obs, targets, options)?;
+    let components = out.losses.means();
+    let total = out.losses.total();
+    let loss = total.clone().into_scalar::<f32>() as f64;
+    let heatmap_floor = out.losses.heatmap_floor.clone().mean().into_scalar::<f32>() as f64;
+    let forward = t.elapsed().as_secs_f64();
+    let total = match weight {
+        Some(w) => total.mul_scalar(w),
+        None => total,
+    };
+    let grads = GradientsParams::from_grads(total.backward(), model);
+    Ok(Pass {
+        grads,
+        loss,
+        components,
+        heatmap_floor,
+        routing: out.routing,
+        weight: weight.unwrap_or(1.0),
+        forward,
+        backward: t.elapsed().as_secs_f64() - forward,
+    })
+}
+
+impl Pass {
+    /// The parts of one batch as one pass: gradients summed in part order (each is already
+    /// weighted), host values averaged by the parts' sizes, routing counts added. The times
+    /// are the longest part's, since the parts overlap.
+    fn combine(passes: Vec<Pass>, model: &Tvve) -> Pass {
+        if passes.len() == 1 {
+            return passes.into_iter().next().expect("one pass");
+        }
+        let mut grads = GradientsAccumulator::<Tvve>::new();
+        let mut out = Pass {
+            grads: GradientsParams::new(),
+            loss: 0.0,
+            components: passes[0]
+                .components
+                .iter()
+                .map(|&(n, _)| (n, 0.0))
+                .collect(),
+            heatmap_floor: 0.0,
+            routing: Default::default(),
+            weight: 1.0,
+            forward: 0.0,
+            backward: 0.0,
+        };
+        for p in passes {
+            let w = p.weight;
+            out.loss += w * p.loss;
+            out.heatmap_floor += w * p.heatmap_floor;
+            for (c, (_, v)) in out.components.iter_mut().zip(&p.components) {
+                c.1 += w * v;
+            }
+            let [a, b] = std::mem::take(&mut out.routing);
+            out.routing = [a.merge(&p.routing[0]), b.merge(&p.routing[1])];
+            out.forward = out.forward.max(p.forward);
+            out.backward = out.backward.max(p.backward);
+            grads.accumulate(model, p.grads);
+        }
+        out.grads = grads.grads();
+        out
+    }
 }

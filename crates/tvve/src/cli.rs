@@ -116,6 +116,13 @@ pub struct TrainArgs {
     /// one inference step per validation.
     #[arg(long, default_value_t = 48)]
     pub val_max: usize,
+    /// Split each batch into this many parts, run forward and backward on separate replicas
+    /// of the model (concurrently, one per core) and average their gradients, as
+    /// data-parallel training does over devices. TaskMoE's balance terms and capacities are
+    /// then per part. 1 runs each batch as one graph. The results depend on this number,
+    /// never on the thread count.
+    #[arg(long, default_value_t = 2)]
+    pub micro_batches: usize,
     /// Continue from RUN's latest checkpoint.
     #[arg(long)]
     pub resume: bool,
@@ -380,6 +387,13 @@ pub struct BenchTrainArgs {
     /// optimiser), the analytic FLOPs, and a GEMM peak measured in the same run.
     #[arg(long)]
     pub profile: bool,
+    /// Split each batch into this many parts, run forward and backward on separate replicas
+    /// of the model (concurrently, one per core) and average their gradients, as
+    /// data-parallel training does over devices. TaskMoE's balance terms and capacities are
+    /// then per part. 1 runs each batch as one graph. The results depend on this number,
+    /// never on the thread count.
+    #[arg(long, default_value_t = 2)]
+    pub micro_batches: usize,
     #[command(flatten)]
     pub device: crate::compute::DeviceArg,
 }
