@@ -60,6 +60,22 @@ pub struct PlotArgs {
     pub run: std::path::PathBuf,
 }
 
+/// `--micro-batches` of the commands that train.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct MicroBatchesArg {
+    /// Split each batch into this many parts, run forward and backward on separate replicas
+    /// of the model (concurrently, one per core) and average their gradients, as
+    /// data-parallel training does over devices. TaskMoE's balance terms and capacities are
+    /// then per part. 1 runs each batch as one graph. The results depend on this number,
+    /// never on the thread count.
+    #[arg(
+        long,
+        default_value_t = 2,
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
+    )]
+    pub micro_batches: usize,
+}
+
 #[derive(Debug, Clone, Args)]
 pub struct TrainArgs {
     /// `quick` (64² views, the quickstart's), `small` (112²), `paper` (224²), `tiny` (32², for
@@ -116,13 +132,8 @@ pub struct TrainArgs {
     /// one inference step per validation.
     #[arg(long, default_value_t = 48)]
     pub val_max: usize,
-    /// Split each batch into this many parts, run forward and backward on separate replicas
-    /// of the model (concurrently, one per core) and average their gradients, as
-    /// data-parallel training does over devices. TaskMoE's balance terms and capacities are
-    /// then per part. 1 runs each batch as one graph. The results depend on this number,
-    /// never on the thread count.
-    #[arg(long, default_value_t = 2)]
-    pub micro_batches: usize,
+    #[command(flatten)]
+    pub micro: MicroBatchesArg,
     /// Continue from RUN's latest checkpoint.
     #[arg(long)]
     pub resume: bool,
@@ -387,13 +398,8 @@ pub struct BenchTrainArgs {
     /// optimiser), the analytic FLOPs, and a GEMM peak measured in the same run.
     #[arg(long)]
     pub profile: bool,
-    /// Split each batch into this many parts, run forward and backward on separate replicas
-    /// of the model (concurrently, one per core) and average their gradients, as
-    /// data-parallel training does over devices. TaskMoE's balance terms and capacities are
-    /// then per part. 1 runs each batch as one graph. The results depend on this number,
-    /// never on the thread count.
-    #[arg(long, default_value_t = 2)]
-    pub micro_batches: usize,
+    #[command(flatten)]
+    pub micro: MicroBatchesArg,
     #[command(flatten)]
     pub device: crate::compute::DeviceArg,
 }

@@ -17,8 +17,8 @@ use super::bench_profile;
 use crate::cli::BenchTrainArgs;
 
 pub fn run(args: &BenchTrainArgs) -> Result<()> {
-    if args.steps < 2 || args.batch == 0 || args.micro_batches == 0 {
-        bail!("--steps must be >= 2 (the first is a warm-up), --batch and --micro-batches > 0");
+    if args.steps < 2 || args.batch == 0 {
+        bail!("--steps must be >= 2 (the first is a warm-up) and --batch > 0");
     }
     let config = ModelConfig::resolve(&args.config)?;
     let tasks = ["open_drawer", "pick_and_lift", "push_buttons"];
@@ -51,7 +51,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
     let _ = std::fs::remove_dir_all(&run);
     let options = TrainOptions {
         checkpoint_every: usize::MAX,
-        micro_batches: args.micro_batches,
+        micro_batches: args.micro.micro_batches,
         ..TrainOptions::stage1(args.steps, args.batch)
     };
     let mut stamps = Vec::with_capacity(args.steps);
@@ -76,7 +76,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
         config.name,
         median,
         args.batch,
-        args.micro_batches,
+        args.micro.micro_batches,
         rayon::current_num_threads()
     );
     // The profile skips the warm-up step, like the step times.
@@ -91,7 +91,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
         let mut doc = json!({
             "config": config.name,
             "batch": args.batch,
-            "micro_batches": args.micro_batches,
+            "micro_batches": args.micro.micro_batches,
             "steps_timed": times.len(),
             "step_s_median": median,
             "step_s_all": times,

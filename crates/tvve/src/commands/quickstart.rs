@@ -50,9 +50,8 @@ pub struct QuickstartArgs {
     /// Seed of demos, training and evaluation.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Parts each training batch is split into (`tvve train --micro-batches`).
-    #[arg(long, default_value_t = 2)]
-    pub micro_batches: usize,
+    #[command(flatten)]
+    pub micro: crate::cli::MicroBatchesArg,
     #[command(flatten)]
     pub device: crate::compute::DeviceArg,
 }
@@ -104,7 +103,7 @@ pub fn run(args: &QuickstartArgs) -> Result<()> {
         // Five validations per stage (a tenth of the run is the default): each costs 2-3 s.
         val_every: (steps / 5).max(1),
         val_max: 24,
-        micro_batches: args.micro_batches,
+        micro: args.micro,
         device: args.device,
     };
     phase(2, "stage 1: fixed views");

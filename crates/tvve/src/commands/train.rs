@@ -19,9 +19,6 @@ use tvve_train::validation::subset;
 use crate::cli::TrainArgs;
 
 pub fn run(args: &TrainArgs) -> Result<()> {
-    if args.micro_batches == 0 {
-        bail!("--micro-batches 0: expected at least 1 (1 runs each batch as one graph)");
-    }
     match args.stage.as_str() {
         "1" => run_supervised(args, Stage::FixedViews),
         "2" => run_ppo(args),
@@ -64,7 +61,7 @@ fn run_supervised(args: &TrainArgs, stage: Stage) -> Result<()> {
         checkpoint_every: args.checkpoint_every,
         augment: !args.no_augment,
         validation,
-        micro_batches: args.micro_batches,
+        micro_batches: args.micro.micro_batches,
         ..defaults
     };
     eprintln!(
