@@ -17,19 +17,43 @@ pub fn farthest_point_sampling(xyz: &[[f32; 3]], n: usize, seed: u64) -> Vec<usi
     }
     let mut rng = SeededRng::new(seed);
     let take = n.min(m);
+    let first = rng.below(m);
+    let mut chosen = if m >= BLOCKED_FROM && m < u32::MAX as usize && within_range(xyz) {
+        let mut chosen = super::fps_grid::picks(xyz, first, take);
+        chosen.reserve(n - take);
+        chosen
+    } else {
+        linear_picks(xyz, first, take, n)
+    };
+    while chosen.len() < n {
+        chosen.push(rng.below(m));
+    }
+    chosen
+}
+
+/// Clouds of at least this many points take the blocked pass of [`super::fps_grid`]; below,
+/// its sort and box tests cost about what they save.
+const BLOCKED_FROM: usize = 2048;
+
+/// Whether every coordinate is finite and small enough that no squared distance overflows (the
+/// blocked pass's box test relies on finite distances).
+fn within_range(xyz: &[[f32; 3]]) -> bool {
+    xyz.iter().flatten().all(|v| v.abs() < 1e18)
+}
+
+/// `take` picks from `first` by one pass over all points per pick.
+fn linear_picks(xyz: &[[f32; 3]], first: usize, take: usize, n: usize) -> Vec<usize> {
+    let m = xyz.len();
     let mut chosen = Vec::with_capacity(n);
     // Coordinates as three arrays, so that one distance update is eight points per instruction.
     let xs: Vec<f32> = xyz.iter().map(|p| p[0]).collect();
     let ys: Vec<f32> = xyz.iter().map(|p| p[1]).collect();
     let zs: Vec<f32> = xyz.iter().map(|p| p[2]).collect();
     let mut dist = vec![f32::INFINITY; m];
-    let mut current = rng.below(m);
+    let mut current = first;
     for _ in 0..take {
         chosen.push(current);
         current = shrink_and_find_farthest(&xs, &ys, &zs, xyz[current], &mut dist);
-    }
-    while chosen.len() < n {
-        chosen.push(rng.below(m));
     }
     chosen
 }
@@ -234,6 +258,31 @@ mod tests {
                 assert_eq!(idx[4], 4, "seed {seed}: {idx:?}");
             }
         }
+    }
+
+    /// Clouds from `BLOCKED_FROM` points up take the blocked pass; the picks, the padding and
+    /// the seed's use are those of the scalar loop.
+    #[test]
+    fn large_clouds_match_the_scalar_loop() {
+        let mut rng = SeededRng::new(5);
+        let mut pts: Vec<[f32; 3]> = (0..BLOCKED_FROM + 77)
+            .map(|_| [rng.next_f64(), rng.next_f64(), rng.next_f64() * 0.1].map(|v| v as f32))
+            .collect();
+        for seed in 0..3 {
+            let want = scalar_reference(&pts, 300, seed);
+            assert_eq!(
+                farthest_point_sampling(&pts, 300, seed),
+                want,
+                "seed {seed}"
+            );
+        }
+        // Fewer points than picks: every point in FPS order, then seeded repeats.
+        pts.truncate(BLOCKED_FROM);
+        let n = BLOCKED_FROM + 10;
+        assert_eq!(
+            farthest_point_sampling(&pts, n, 9),
+            scalar_reference(&pts, n, 9)
+        );
     }
 
     #[test]

@@ -3,6 +3,7 @@
 
 mod cloud;
 mod fps;
+mod fps_grid;
 mod frame;
 mod ply;
 mod transform;
