@@ -200,14 +200,7 @@ fn encode_sample(s: &TrainingSample, out: &mut Vec<u8>) {
 
 /// Per-axis minimum and quantisation step of a cloud (step 1 on a flat or empty axis).
 fn quantiser(xyz: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
-    let mut lo = [f32::INFINITY; 3];
-    let mut hi = [f32::NEG_INFINITY; 3];
-    for p in xyz {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
+    let (lo, hi) = tvve_geom::bounding_box(xyz);
     let lo = lo.map(|v| if v.is_finite() { v } else { 0.0 });
     let step = std::array::from_fn(|a| {
         let s = (hi[a] - lo[a]) / LEVELS;

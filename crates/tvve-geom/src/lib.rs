@@ -39,7 +39,7 @@ pub use camera::{
 pub use error::GeomError;
 pub use pointcloud::{
     Cube, CubePoint, Frame, PlyError, PlyFormat, Point, PointCloud, Similarity, World, WorldPoint,
-    farthest_point_sampling, read_ply, read_ply_from, write_ply, write_ply_to,
+    bounding_box, farthest_point_sampling, read_ply, read_ply_from, write_ply, write_ply_to,
 };
 pub use pose::Pose;
 pub use rng::SeededRng;

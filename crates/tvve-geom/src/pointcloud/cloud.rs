@@ -143,6 +143,19 @@ impl<F: Frame> PointCloud<F> {
     }
 }
 
+/// Per-axis minimum and maximum of `xyz` (`inf` and `-inf` for an empty slice).
+pub fn bounding_box(xyz: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for p in xyz {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    (lo, hi)
+}
+
 impl PointCloud<World> {
     /// Keeps the points inside `bounds` (RVT-2 `move_pc_in_bound`), returning how many were
     /// dropped. An empty result is an error: no view can be rendered from it.
@@ -166,6 +179,16 @@ mod tests {
 
     fn cloud(points: &[[f32; 3]]) -> PointCloud<World> {
         PointCloud::new(points.to_vec(), vec![[0.5; 3]; points.len()]).unwrap()
+    }
+
+    #[test]
+    fn bounding_box_is_per_axis() {
+        let (lo, hi) = bounding_box(&[[1.0, -2.0, 3.0], [-1.0, 5.0, 3.0], [0.0, 0.0, 4.0]]);
+        assert_eq!((lo, hi), ([-1.0, -2.0, 3.0], [1.0, 5.0, 4.0]));
+        let (lo, hi) = bounding_box(&[]);
+        assert!(
+            lo.iter().all(|v| *v == f32::INFINITY) && hi.iter().all(|v| *v == f32::NEG_INFINITY)
+        );
     }
 
     #[test]

@@ -162,22 +162,37 @@ fn shrink_avx2(xs: &[f32], ys: &[f32], zs: &[f32], c: [f32; 3], dist: &mut [f32]
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use proptest::prelude::*;
 
     use super::*;
 
-    /// The plain scalar loop (the implementation before the vectorised pass).
+    /// The plain scalar loop (the implementation before the vectorised pass), with its seeded
+    /// start and padding.
     fn scalar_reference(xyz: &[[f32; 3]], n: usize, seed: u64) -> Vec<usize> {
         let m = xyz.len();
         if m == 0 || n == 0 {
             return Vec::new();
         }
         let mut rng = SeededRng::new(seed);
-        let mut chosen = Vec::with_capacity(n);
-        let mut dist = vec![f32::INFINITY; m];
-        let mut current = rng.below(m);
-        for _ in 0..n.min(m) {
+        let mut chosen = linear_reference(xyz, rng.below(m), n.min(m));
+        while chosen.len() < n {
+            chosen.push(rng.below(m));
+        }
+        chosen
+    }
+
+    /// `take` picks from `first` by the plain scalar loop: every point's distance lowered by
+    /// every pick (also the blocked pass's oracle).
+    pub(in crate::pointcloud) fn linear_reference(
+        xyz: &[[f32; 3]],
+        first: usize,
+        take: usize,
+    ) -> Vec<usize> {
+        let mut dist = vec![f32::INFINITY; xyz.len()];
+        let mut chosen = Vec::with_capacity(take);
+        let mut current = first;
+        for _ in 0..take {
             chosen.push(current);
             let c = xyz[current];
             let mut best = (f32::NEG_INFINITY, 0usize);
@@ -192,9 +207,6 @@ mod tests {
                 }
             }
             current = best.1;
-        }
-        while chosen.len() < n {
-            chosen.push(rng.below(m));
         }
         chosen
     }

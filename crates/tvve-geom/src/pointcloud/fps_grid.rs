@@ -114,14 +114,7 @@ impl Blocks {
 fn z_order(xyz: &[[f32; 3]]) -> Vec<u32> {
     let cells = 1usize << (3 * GRID_BITS);
     let side = (1u32 << GRID_BITS) as f32;
-    let mut lo = [f32::INFINITY; 3];
-    let mut hi = [f32::NEG_INFINITY; 3];
-    for p in xyz {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
+    let (lo, hi) = super::bounding_box(xyz);
     let scale = [0, 1, 2].map(|a| {
         let extent = hi[a] - lo[a];
         if extent > 0.0 { side / extent } else { 0.0 }
@@ -374,30 +367,9 @@ mod avx2 {
 mod tests {
     use proptest::prelude::*;
 
+    use super::super::fps::tests::linear_reference as linear;
     use super::*;
     use crate::SeededRng;
-
-    /// The plain linear pass: every point's distance lowered by every pick.
-    fn linear(xyz: &[[f32; 3]], first: usize, take: usize) -> Vec<usize> {
-        let mut dist = vec![f32::INFINITY; xyz.len()];
-        let mut chosen = vec![first];
-        while chosen.len() < take {
-            let c = xyz[*chosen.last().unwrap()];
-            let mut best = (f32::NEG_INFINITY, 0);
-            for (i, (p, d)) in xyz.iter().zip(dist.iter_mut()).enumerate() {
-                let (dx, dy, dz) = (p[0] - c[0], p[1] - c[1], p[2] - c[2]);
-                let d2 = dx * dx + dy * dy + dz * dz;
-                if d2 < *d {
-                    *d = d2;
-                }
-                if *d > best.0 {
-                    best = (*d, i);
-                }
-            }
-            chosen.push(best.1);
-        }
-        chosen
-    }
 
     /// A cloud like MVEP's input: points on a few planes and a box, in random order, with
     /// `coarse` snapping them to a grid so that distances tie.

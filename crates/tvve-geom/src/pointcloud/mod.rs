@@ -8,7 +8,7 @@ mod frame;
 mod ply;
 mod transform;
 
-pub use cloud::PointCloud;
+pub use cloud::{PointCloud, bounding_box};
 pub use fps::farthest_point_sampling;
 pub use frame::{Cube, CubePoint, Frame, Point, World, WorldPoint};
 pub use ply::{PlyError, PlyFormat, read_ply, read_ply_from, write_ply, write_ply_to};
