@@ -41,8 +41,6 @@ struct Blocks {
     /// Largest distance in each block, and the lowest input index that has it.
     far: Vec<f32>,
     far_index: Vec<u32>,
-    /// Scratch: each block's squared distance to the current pick.
-    reach: Vec<f32>,
 }
 
 /// The picks of farthest point sampling from `first` (an input index), `take` of them, for a
@@ -96,7 +94,6 @@ impl Blocks {
         far.resize(count, f32::NEG_INFINITY);
         Blocks {
             far_index: vec![u32::MAX; count],
-            reach: vec![0.0; count],
             far,
             dist,
             index,
@@ -166,44 +163,23 @@ fn shrink_blocks(b: &mut Blocks, c: [f32; 3]) -> u32 {
     shrink_blocks_portable(b, c)
 }
 
-/// [`shrink_blocks`] without AVX2.
+/// [`shrink_blocks`] without AVX2: one block at a time.
 fn shrink_blocks_portable(b: &mut Blocks, c: [f32; 3]) -> u32 {
-    box_distances(b, c);
-    for group in (0..b.far.len()).step_by(LANES) {
-        let (reach, far) = (&b.reach[group..group + LANES], &b.far[group..group + LANES]);
-        let reached = (0..LANES).fold(0u32, |m, j| m | (u32::from(reach[j] < far[j]) << j));
-        for_each_bit(reached, |j| {
-            let k = group + j;
+    for k in 0..b.far.len() {
+        if box_distance(b, k, c) < b.far[k] {
             (b.far[k], b.far_index[k]) = shrink_block(b, k * BLOCK, c);
-        });
+        }
     }
     farthest_block(&b.far, &b.far_index)
 }
 
-/// `f(j)` for each set bit `j` of `bits`, lowest first.
+/// The squared distance from `c` to block `k`'s box, by the operations of a point's distance
+/// on the per-axis gaps (zero within the box's extent on that axis).
 #[inline(always)]
-fn for_each_bit(mut bits: u32, mut f: impl FnMut(usize)) {
-    while bits != 0 {
-        f(bits.trailing_zeros() as usize);
-        bits &= bits - 1;
-    }
-}
-
-/// Each block's squared distance from `c` to its box, by the operations of a point's distance
-/// on the per-axis gaps (zero within the box's extent on that axis), into `b.reach`.
-#[inline(always)]
-fn box_distances(b: &mut Blocks, c: [f32; 3]) {
-    let [lx, ly, lz] = &b.lo;
-    let [hx, hy, hz] = &b.hi;
-    let gap = |lo: f32, hi: f32, c: f32| larger(larger(lo - c, c - hi), 0.0);
-    for (k, r) in b.reach.iter_mut().enumerate() {
-        let (gx, gy, gz) = (
-            gap(lx[k], hx[k], c[0]),
-            gap(ly[k], hy[k], c[1]),
-            gap(lz[k], hz[k], c[2]),
-        );
-        *r = gx * gx + gy * gy + gz * gz;
-    }
+fn box_distance(b: &Blocks, k: usize, c: [f32; 3]) -> f32 {
+    let gap = |a: usize| larger(larger(b.lo[a][k] - c[a], c[a] - b.hi[a][k]), 0.0);
+    let (gx, gy, gz) = (gap(0), gap(1), gap(2));
+    gx * gx + gy * gy + gz * gz
 }
 
 /// The block of points `at..at + BLOCK`: each distance becomes `min(d2, distance)` as in the
