@@ -15,6 +15,7 @@
 use rayon::prelude::*;
 
 use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
+use super::patches::{col2im, im2col};
 use super::simd::add_into;
 
 /// Multiply-adds a forward task aims at (as the linear kernel's row blocks).
@@ -57,12 +58,12 @@ impl ConvDims {
     }
 
     /// Output pixels per image.
-    fn pixels(&self) -> usize {
+    pub(super) fn pixels(&self) -> usize {
         self.output().map_or(0, |(ho, wo)| ho * wo)
     }
 
     /// Rows of the patch matrix (`c_in kh kw`).
-    fn patch(&self) -> usize {
+    pub(super) fn patch(&self) -> usize {
         self.c_in * self.kh * self.kw
     }
 
@@ -83,113 +84,6 @@ impl ConvDims {
         );
         assert_eq!(w.len(), self.c_out * self.patch(), "conv2d: weight size");
     }
-}
-
-/// The output columns `ox` whose kernel column `kx` reads inside the input (`0 <= ox s + kx -
-/// pad < w`), as a range (empty when none do), among `wo` output columns.
-fn inside_columns(d: &ConvDims, kx: usize, wo: usize) -> (usize, usize) {
-    let lo = d.pad.saturating_sub(kx).div_ceil(d.stride);
-    let hi = (d.w + d.pad).saturating_sub(kx).div_ceil(d.stride).min(wo);
-    (lo.min(hi), hi)
-}
-
-/// The input row that kernel row `ky` reads for output row `oy`, or `None` in the padding.
-fn input_row(d: &ConvDims, ky: usize, oy: usize) -> Option<usize> {
-    (oy * d.stride + ky)
-        .checked_sub(d.pad)
-        .filter(|&iy| iy < d.h)
-}
-
-/// One row of the patch matrix: input channel `c`, kernel offset `(ky, kx)`, and the output
-/// columns `lo..hi` whose reads fall inside the input.
-#[derive(Debug, Clone, Copy)]
-struct PatchRow {
-    c: usize,
-    ky: usize,
-    kx: usize,
-    lo: usize,
-    hi: usize,
-}
-
-/// Calls `segment(row, oy, (ox0, ox1), at)` for every patch row and every output row `oy` that
-/// output pixels `p0..p1` touch, the row's columns `ox0..ox1` lying at offset `at` of a
-/// `[patch, p1 - p0]` patch block. The segments are listed once and the patch rows walked in
-/// order, so the inner loops do no division (they cost ~2 ns per element with one per segment).
-fn for_each_segment(
-    d: &ConvDims,
-    (p0, p1): (usize, usize),
-    mut segment: impl FnMut(PatchRow, usize, (usize, usize), usize),
-) {
-    let wo = d.output().map_or(1, |(_, wo)| wo);
-    let n = p1 - p0;
-    let mut segments = Vec::new();
-    let (mut oy, mut ox0, mut p) = (p0 / wo, p0 % wo, p0);
-    while p < p1 {
-        let ox1 = (ox0 + p1 - p).min(wo);
-        segments.push((oy, (ox0, ox1), p - p0));
-        p += ox1 - ox0;
-        (oy, ox0) = (oy + 1, 0);
-    }
-    let mut base = 0;
-    for c in 0..d.c_in {
-        for ky in 0..d.kh {
-            for kx in 0..d.kw {
-                let (lo, hi) = inside_columns(d, kx, wo);
-                let row = PatchRow { c, ky, kx, lo, hi };
-                for &(oy, cols, at) in &segments {
-                    segment(row, oy, cols, base + at);
-                }
-                base += n;
-            }
-        }
-    }
-}
-
-/// Patch matrix columns `p0..p1` of one image `x: [c_in, h, w]`, row-major `[patch, p1 - p0]`:
-/// per (patch row, output row) the padding is zeroed and the inside copied.
-fn im2col(d: &ConvDims, x: &[f32], (p0, p1): (usize, usize)) -> Vec<f32> {
-    let mut cols = uninit(d.patch() * (p1 - p0));
-    let out = cols.spare_capacity_mut();
-    for_each_segment(d, (p0, p1), |row, oy, (ox0, ox1), at| {
-        let dst = &mut out[at..at + ox1 - ox0];
-        let Some(iy) = input_row(d, row.ky, oy) else {
-            dst.iter_mut().for_each(|o| _ = o.write(0.0));
-            return;
-        };
-        let src = &x[(row.c * d.h + iy) * d.w..][..d.w];
-        let (a, b) = (row.lo.clamp(ox0, ox1) - ox0, row.hi.clamp(ox0, ox1) - ox0);
-        let (left, rest) = dst.split_at_mut(a);
-        let (inside, right) = rest.split_at_mut(b - a);
-        left.iter_mut().chain(right).for_each(|o| _ = o.write(0.0));
-        if !inside.is_empty() {
-            let first = (ox0 + a) * d.stride + row.kx - d.pad;
-            if d.stride == 1 {
-                for (o, &v) in inside.iter_mut().zip(&src[first..]) {
-                    o.write(v);
-                }
-            } else {
-                for (j, o) in inside.iter_mut().enumerate() {
-                    o.write(src[first + j * d.stride]);
-                }
-            }
-        }
-    });
-    // SAFETY: the segments cover every (patch row, pixel) of the block once.
-    unsafe { filled(cols, d.patch() * (p1 - p0)) }
-}
-
-/// Adds the patch-matrix gradient `dcols: [patch, pixels]` of one image into `dx: [c_in, h, w]`.
-fn col2im(d: &ConvDims, dcols: &[f32], dx: &mut [f32]) {
-    for_each_segment(d, (0, d.pixels()), |row, oy, (ox0, ox1), at| {
-        let Some(iy) = input_row(d, row.ky, oy) else {
-            return;
-        };
-        let dst = &mut dx[(row.c * d.h + iy) * d.w..][..d.w];
-        let (lo, hi) = (row.lo.max(ox0), row.hi.min(ox1));
-        for ox in lo..hi {
-            dst[ox * d.stride + row.kx - d.pad] += dcols[at + ox - ox0];
-        }
-    });
 }
 
 /// `y = conv(x, W) + b` as `[batch, c_out, ho, wo]` for `x: [batch, c_in, h, w]`,

@@ -36,6 +36,7 @@ mod gemm;
 mod layer_norm_cpu;
 mod linear_cpu;
 mod modules;
+mod patches;
 mod pool;
 mod simd;
 mod softmax_cpu;
