@@ -2,51 +2,171 @@
 //! (`x Phi(x)` with `erf`) but runs as five element-wise passes with a scalar `erf` under
 //! autodiff, and its backward is the derivative of the *tanh approximation*
 //! (`burn-backend`'s `ActivationOps::gelu_backward`), not of the function computed forward.
-//! Here both directions are one pass with a vectorisable `erf`, and the backward is the exact
-//! derivative `Phi(x) + x phi(x)`.
+//! Here both directions are one kernel with a vectorisable `erf`, and the backward is the exact
+//! derivative `Phi(x) + x phi(x)`. Like [`super::exp`]'s rows, each chunk of values runs in two
+//! passes (everything up to the exponentials' range reduction, then the rest), so that a loop
+//! iteration's chain of dependent operations is shorter; each value's operations are the same,
+//! so are the results, bit for bit.
 
+use super::exp::{CHUNK, exp_finish, exp_reduce};
 use super::simd::{dispatched, par_map, par_map2};
-use super::softmax_cpu::exp_f32;
 
 /// Elements per rayon task.
 const TASK_ELEMS: usize = 1 << 15;
 
+/// Abramowitz & Stegun 7.1.26's constants: `t = 1 / (1 + P |x|)`, `sum A_i t^(i + 1)`.
+const P: f32 = 0.327_591_1;
+const A: [f32; 5] = [
+    0.254_829_6,
+    -0.284_496_74,
+    1.421_413_7,
+    -1.453_152_1,
+    1.061_405_4,
+];
+
 /// `erf(x)` to about 4e-7 absolute: Abramowitz & Stegun 7.1.26 (a rational polynomial in
 /// `t = 1 / (1 + p |x|)` times `exp(-x^2)`), odd-extended, and below `|x| = 0.25`, where that
 /// form loses digits to `1 - poly exp(-x^2)`, the Maclaurin series to `x^9`. Both are computed
-/// and one selected, branch-free, so that it vectorises.
-#[inline(always)]
-pub fn erf_f32(x: f32) -> f32 {
-    const P: f32 = 0.327_591_1;
-    const A: [f32; 5] = [
-        0.254_829_6,
-        -0.284_496_74,
-        1.421_413_7,
-        -1.453_152_1,
-        1.061_405_4,
-    ];
-    let ax = x.abs();
-    let t = 1.0 / (1.0 + P * ax);
-    let poly = t * (A[0] + t * (A[1] + t * (A[2] + t * (A[3] + t * A[4]))));
-    let e = 1.0 - poly * exp_f32(-ax * ax);
-    // 2 / sqrt(pi) (x - x^3/3 + x^5/10 - x^7/42 + x^9/216); the next term is < 2e-10 here.
-    let x2 = ax * ax;
-    let series = std::f32::consts::FRAC_2_SQRT_PI
-        * ax
-        * (1.0 + x2 * (-1.0 / 3.0 + x2 * (0.1 + x2 * (-1.0 / 42.0 + x2 * (1.0 / 216.0)))));
-    let e = if ax < 0.25 { series } else { e };
-    e.copysign(x)
+/// and one selected, branch-free, so that it vectorises. (The kernels compute it in two passes;
+/// this is its one-value form, for the tests.)
+#[cfg(test)]
+fn erf_f32(x: f32) -> f32 {
+    let parts = ErfParts::new(x);
+    let (r, scale) = exp_reduce(parts.exp_arg());
+    parts.finish(x, exp_finish(r, scale))
+}
+
+/// What [`erf_f32`] computes before its exponential `exp(-x^2)`.
+#[derive(Clone, Copy)]
+struct ErfParts {
+    /// `|x|`.
+    ax: f32,
+    /// The rational polynomial in `t`.
+    poly: f32,
+    /// The Maclaurin series (used below `|x| = 0.25`).
+    series: f32,
+}
+
+impl ErfParts {
+    #[inline(always)]
+    fn new(x: f32) -> Self {
+        let ax = x.abs();
+        let t = 1.0 / (1.0 + P * ax);
+        let poly = t * (A[0] + t * (A[1] + t * (A[2] + t * (A[3] + t * A[4]))));
+        // 2 / sqrt(pi) (x - x^3/3 + x^5/10 - x^7/42 + x^9/216); the next term is < 2e-10 here.
+        let x2 = ax * ax;
+        let series = std::f32::consts::FRAC_2_SQRT_PI
+            * ax
+            * (1.0 + x2 * (-1.0 / 3.0 + x2 * (0.1 + x2 * (-1.0 / 42.0 + x2 * (1.0 / 216.0)))));
+        ErfParts { ax, poly, series }
+    }
+
+    /// The exponential's argument, `-x^2`.
+    #[inline(always)]
+    fn exp_arg(&self) -> f32 {
+        -self.ax * self.ax
+    }
+
+    /// `erf(x)` from the parts and `exp(-x^2)`.
+    #[inline(always)]
+    fn finish(&self, x: f32, exp: f32) -> f32 {
+        let e = 1.0 - self.poly * exp;
+        let e = if self.ax < 0.25 { self.series } else { e };
+        e.copysign(x)
+    }
 }
 
 const FRAC_1_SQRT_2: f32 = std::f32::consts::FRAC_1_SQRT_2;
 /// `1 / sqrt(2 pi)`.
 const FRAC_1_SQRT_2PI: f32 = 0.398_942_3;
 
+/// One chunk's values between a kernel's two passes, one array per quantity (so that both
+/// passes load and store whole vectors): `erf`'s parts and the reduced arguments of its
+/// exponential, and the backward's second exponential (`phi`'s).
+struct Between {
+    poly: [f32; CHUNK],
+    series: [f32; CHUNK],
+    erf_r: [f32; CHUNK],
+    erf_scale: [f32; CHUNK],
+    pdf_r: [f32; CHUNK],
+    pdf_scale: [f32; CHUNK],
+}
+
+/// One element's slots of [`Between`].
+struct Slot<'a> {
+    poly: &'a mut f32,
+    series: &'a mut f32,
+    erf_r: &'a mut f32,
+    erf_scale: &'a mut f32,
+}
+
+impl Between {
+    #[inline(always)]
+    fn new() -> Self {
+        Between {
+            poly: [0.0; CHUNK],
+            series: [0.0; CHUNK],
+            erf_r: [0.0; CHUNK],
+            erf_scale: [0.0; CHUNK],
+            pdf_r: [0.0; CHUNK],
+            pdf_scale: [0.0; CHUNK],
+        }
+    }
+
+    /// The first `n` (at most [`CHUNK`]) elements' `erf` slots, in order.
+    #[inline(always)]
+    fn erf_slots(&mut self, n: usize) -> impl Iterator<Item = Slot<'_>> {
+        let parts = self.poly[..n].iter_mut().zip(&mut self.series[..n]);
+        let exp = self.erf_r[..n].iter_mut().zip(&mut self.erf_scale[..n]);
+        parts
+            .zip(exp)
+            .map(|((poly, series), (erf_r, erf_scale))| Slot {
+                poly,
+                series,
+                erf_r,
+                erf_scale,
+            })
+    }
+
+    /// `erf(x)` of each of the first `n` elements `x` from what [`Slot::put`] stored, as a
+    /// function of the element's index in the chunk and its `x`.
+    #[inline(always)]
+    fn erf(&self, n: usize) -> impl Fn(usize, f32) -> f32 + '_ {
+        let (poly, series) = (&self.poly[..n], &self.series[..n]);
+        let (erf_r, erf_scale) = (&self.erf_r[..n], &self.erf_scale[..n]);
+        move |i, x| {
+            let parts = ErfParts {
+                ax: x.abs(),
+                poly: poly[i],
+                series: series[i],
+            };
+            parts.finish(x, exp_finish(erf_r[i], erf_scale[i]))
+        }
+    }
+}
+
+impl Slot<'_> {
+    /// Stores an element's `erf` parts and its exponential's reduced argument.
+    #[inline(always)]
+    fn put(self, parts: ErfParts) {
+        (*self.poly, *self.series) = (parts.poly, parts.series);
+        (*self.erf_r, *self.erf_scale) = exp_reduce(parts.exp_arg());
+    }
+}
+
 dispatched! {
     /// `y = x Phi(x)`, `Phi(x) = (1 + erf(x / sqrt 2)) / 2`.
     fn forward_block(x: &[f32], y: &mut [f32]) {
-        for (o, &v) in y.iter_mut().zip(x) {
-            *o = 0.5 * v * (1.0 + erf_f32(v * FRAC_1_SQRT_2));
+        let mut between = Between::new();
+        for (xc, yc) in x.chunks(CHUNK).zip(y.chunks_mut(CHUNK)) {
+            let n = xc.len();
+            for (slot, &v) in between.erf_slots(n).zip(xc) {
+                slot.put(ErfParts::new(v * FRAC_1_SQRT_2));
+            }
+            let erf = between.erf(n);
+            for (i, (o, &v)) in yc[..n].iter_mut().zip(&xc[..n]).enumerate() {
+                *o = 0.5 * v * (1.0 + erf(i, v * FRAC_1_SQRT_2));
+            }
         }
     }
 }
@@ -54,10 +174,23 @@ dispatched! {
 dispatched! {
     /// `dx = g (Phi(x) + x phi(x))`, `phi(x) = exp(-x^2 / 2) / sqrt(2 pi)`.
     fn backward_block(x: &[f32], g: &[f32], dx: &mut [f32]) {
-        for ((o, &v), &gv) in dx.iter_mut().zip(x).zip(g) {
-            let cdf = 0.5 * (1.0 + erf_f32(v * FRAC_1_SQRT_2));
-            let pdf = FRAC_1_SQRT_2PI * exp_f32(-0.5 * v * v);
-            *o = gv * (cdf + v * pdf);
+        let mut between = Between::new();
+        for ((xc, gc), dc) in x.chunks(CHUNK).zip(g.chunks(CHUNK)).zip(dx.chunks_mut(CHUNK)) {
+            let n = xc.len();
+            for (slot, &v) in between.erf_slots(n).zip(xc) {
+                slot.put(ErfParts::new(v * FRAC_1_SQRT_2));
+            }
+            let pdf_exp = between.pdf_r[..n].iter_mut().zip(&mut between.pdf_scale[..n]);
+            for ((r, s), &v) in pdf_exp.zip(xc) {
+                (*r, *s) = exp_reduce(-0.5 * v * v);
+            }
+            let erf = between.erf(n);
+            let (pdf_r, pdf_scale) = (&between.pdf_r[..n], &between.pdf_scale[..n]);
+            for (i, ((o, &v), &gv)) in dc[..n].iter_mut().zip(&xc[..n]).zip(&gc[..n]).enumerate() {
+                let cdf = 0.5 * (1.0 + erf(i, v * FRAC_1_SQRT_2));
+                let pdf = FRAC_1_SQRT_2PI * exp_finish(pdf_r[i], pdf_scale[i]);
+                *o = gv * (cdf + v * pdf);
+            }
         }
     }
 }
@@ -98,7 +231,38 @@ mod tests {
         v.copysign(x)
     }
 
+    /// `erf` as the single expression the kernels computed before their two passes.
+    fn erf_one_expression(x: f32) -> f32 {
+        let ax = x.abs();
+        let t = 1.0 / (1.0 + P * ax);
+        let poly = t * (A[0] + t * (A[1] + t * (A[2] + t * (A[3] + t * A[4]))));
+        let e = 1.0 - poly * super::super::exp::exp_f32(-ax * ax);
+        let x2 = ax * ax;
+        let series = std::f32::consts::FRAC_2_SQRT_PI
+            * ax
+            * (1.0 + x2 * (-1.0 / 3.0 + x2 * (0.1 + x2 * (-1.0 / 42.0 + x2 * (1.0 / 216.0)))));
+        let e = if ax < 0.25 { series } else { e };
+        e.copysign(x)
+    }
+
     proptest! {
+        /// The two-pass kernels give the one-expression values bit for bit, across chunk
+        /// boundaries (values wide enough for `erf`'s and `exp`'s every branch).
+        #[test]
+        fn two_passes_give_the_one_expression_values(len in 0usize..700, seed in 0u64..1000) {
+            let mut rng = tvve_geom::SeededRng::new(seed);
+            let x: Vec<f32> = (0..len).map(|_| rng.uniform(-15.0, 15.0) as f32).collect();
+            let g: Vec<f32> = (0..len).map(|_| rng.uniform(-2.0, 2.0) as f32).collect();
+            let (y, dx) = (forward(&x), backward(&x, &g));
+            for i in 0..len {
+                let v = x[i];
+                let cdf = 0.5 * (1.0 + erf_one_expression(v * FRAC_1_SQRT_2));
+                prop_assert_eq!(y[i].to_bits(), (0.5 * v * (1.0 + erf_one_expression(v * FRAC_1_SQRT_2))).to_bits());
+                let pdf = FRAC_1_SQRT_2PI * super::super::exp::exp_f32(-0.5 * v * v);
+                prop_assert_eq!(dx[i].to_bits(), (g[i] * (cdf + v * pdf)).to_bits());
+            }
+        }
+
         #[test]
         fn erf_is_within_5e7_of_the_series(x in -6.0f32..6.0) {
             let want = erf_f64(x as f64);

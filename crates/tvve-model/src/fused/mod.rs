@@ -30,6 +30,7 @@ mod attention_cpu;
 mod autodiff;
 mod conv_cpu;
 mod decomposed;
+mod exp;
 mod flex;
 mod gelu_cpu;
 mod gemm;

@@ -2,7 +2,8 @@
 //! group with a vectorisable exponential. burn-flex's own fused softmax calls the scalar libm
 //! `expf` per element (its comment: macerator has no SIMD exp), which left the exponentials at
 //! ~6 % of a `small` training step; here `exp` is a branch-free polynomial that the compiler
-//! vectorises (AVX2 where the CPU has it, chosen at run time as in `tvve-render`).
+//! vectorises (AVX2 where the CPU has it, chosen at run time as in `tvve-render`), over each
+//! row in two passes ([`super::exp`]).
 //!
 //! A tensor is seen as `[outer, len, inner]` around the softmax axis (`len` long): with
 //! `inner == 1` (the last axis: attention scores) each row is contiguous; otherwise (the convex
@@ -10,58 +11,30 @@
 
 use rayon::prelude::*;
 
+use super::exp::{ExpScratch, exp_f32, exp_in_place};
 use super::simd::{dispatched, dot_of, max_of, sum_of};
 
 /// Elements per rayon task (a few L2-sized pieces of work per thread on a 2-core machine).
 const TASK_ELEMS: usize = 1 << 15;
 
-/// `exp(x)` to about 2 ulp for `x` in [-87.3, 88.7], 0 below, `f32::MAX`-ish above: the
-/// Cephes single-precision polynomial after reducing `x = n ln 2 + r`, `|r| <= ln 2 / 2`.
-/// The polynomial and the reduction are fused multiply-adds (`mul_add`): one instruction each
-/// on the AVX2+FMA path, and the same single rounding in the portable one (which computes
-/// them exactly in software), so both paths still agree bit for bit.
+/// `row <- exp(row - max(row))`, returning the max and the sum of the new values. Separate
+/// passes (max, the two-pass exponentials, then [`sum_of`]): written as one loop with lane
+/// accumulators, the compiler no longer vectorised the exponential (`perf`: 15 % of a `small`
+/// inference step, from 8.5 %).
 #[inline(always)]
-pub fn exp_f32(x: f32) -> f32 {
-    const LOG2E: f32 = std::f32::consts::LOG2_E;
-    // ln 2 split in a part exact in f32 and the rest, so `x - n ln 2` loses no bits.
-    const LN2_HI: f32 = 0.693_359_4;
-    const LN2_LO: f32 = -2.121_944_4e-4;
-    // 1.5 * 2^23: adding it rounds to an integer held in the low mantissa bits.
-    const ROUND: f32 = 12_582_912.0;
-    let clamped = if x > 88.7 { 88.7 } else { x };
-    let clamped = if clamped < -87.3 { -87.3 } else { clamped };
-    let shifted = clamped.mul_add(LOG2E, ROUND);
-    let n = shifted - ROUND;
-    let k = (shifted.to_bits() as i32).wrapping_sub(ROUND.to_bits() as i32);
-    let r = (-n).mul_add(LN2_LO, (-n).mul_add(LN2_HI, clamped));
-    let p = 1.987_569_2e-4f32.mul_add(r, 1.398_199_9e-3);
-    let p = p.mul_add(r, 8.333_452e-3);
-    let p = p.mul_add(r, 4.166_579_6e-2);
-    let p = p.mul_add(r, 0.166_666_65);
-    let p = p.mul_add(r, 0.5);
-    let e = (p * r).mul_add(r, r + 1.0) * f32::from_bits(((k + 127) << 23) as u32);
-    if x < -87.3 { 0.0 } else { e }
-}
-
-/// `row <- exp(row - max(row))`, returning the max and the sum of the new values. Two simple
-/// passes (exponentials, then [`sum_of`]): written as one loop with lane accumulators, the
-/// compiler no longer vectorised the exponential (`perf`: 15 % of a `small` inference step,
-/// from 8.5 %).
-#[inline(always)]
-fn exp_shifted_sum(row: &mut [f32]) -> (f32, f32) {
+fn exp_shifted_sum(row: &mut [f32], scratch: &mut ExpScratch) -> (f32, f32) {
     let m = max_of(row);
-    for v in row.iter_mut() {
-        *v = exp_f32(*v - m);
-    }
+    exp_in_place(row, m, 1.0, scratch);
     (m, sum_of(row))
 }
 
 dispatched! {
     /// Softmax of each contiguous row of `len` values.
     fn rows_forward(x: &[f32], y: &mut [f32], len: usize) {
+        let mut scratch = ExpScratch::new();
         for (xr, yr) in x.chunks_exact(len).zip(y.chunks_exact_mut(len)) {
             yr.copy_from_slice(xr);
-            let inv = 1.0 / exp_shifted_sum(yr).1;
+            let inv = 1.0 / exp_shifted_sum(yr, &mut scratch).1;
             for o in yr.iter_mut() {
                 *o *= inv;
             }
@@ -136,8 +109,9 @@ dispatched! {
     /// scores), with each row's max and `1 / sum` written to `stats` (two values per row):
     /// what [`rows_from_stats`] needs to give the same probabilities again.
     pub(super) fn rows_in_place(s: &mut [f32], len: usize, stats: &mut [f32]) {
+        let mut scratch = ExpScratch::new();
         for (row, st) in s.chunks_exact_mut(len).zip(stats.chunks_exact_mut(2)) {
-            let (m, sum) = exp_shifted_sum(row);
+            let (m, sum) = exp_shifted_sum(row, &mut scratch);
             let inv = 1.0 / sum;
             for v in row.iter_mut() {
                 *v *= inv;
@@ -151,11 +125,9 @@ dispatched! {
     /// The probabilities of [`rows_in_place`] again, from the same scores and its `stats`:
     /// `exp(s - max) * (1 / sum)`, the same two roundings, so bit for bit the same values.
     pub(super) fn rows_from_stats(s: &mut [f32], len: usize, stats: &[f32]) {
+        let mut scratch = ExpScratch::new();
         for (row, st) in s.chunks_exact_mut(len).zip(stats.chunks_exact(2)) {
-            let (m, inv) = (st[0], st[1]);
-            for v in row.iter_mut() {
-                *v = exp_f32(*v - m) * inv;
-            }
+            exp_in_place(row, st[0], st[1], &mut scratch);
         }
     }
 }
@@ -165,8 +137,9 @@ dispatched! {
     /// `1 / sum` of each row in `inv`: the attention kernel's inference path scales its
     /// `dk`-wide output rows by `inv` instead of its `s2`-wide score rows.
     pub(super) fn rows_exp_in_place(s: &mut [f32], len: usize, inv: &mut [f32]) {
+        let mut scratch = ExpScratch::new();
         for (row, i) in s.chunks_exact_mut(len).zip(inv.iter_mut()) {
-            *i = 1.0 / exp_shifted_sum(row).1;
+            *i = 1.0 / exp_shifted_sum(row, &mut scratch).1;
         }
     }
 }
@@ -241,13 +214,6 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
-        /// The polynomial exponential is within 4 ulp-ish (3e-7 relative) of libm's.
-        #[test]
-        fn exp_matches_libm(x in -87.0f32..88.0) {
-            let (a, b) = (exp_f32(x), x.exp());
-            prop_assert!(((a - b) / b).abs() < 3e-7, "exp({x}) = {a} vs {b}");
-        }
-
         /// Forward and backward agree with the textbook formulas on any layout.
         #[test]
         fn kernels_match_the_formulas(

@@ -3,8 +3,8 @@
 //! `small` inference step in `perf`); here it is the Cephes single-precision form, which
 //! vectorises, and the backward is `g (1 - y^2)` from the kept output.
 
+use super::exp::exp_f32;
 use super::simd::{dispatched, par_map, par_map2};
-use super::softmax_cpu::exp_f32;
 
 /// Elements per rayon task.
 const TASK_ELEMS: usize = 1 << 15;
