@@ -8,6 +8,8 @@
 //! iteration's chain of dependent operations is shorter; each value's operations are the same,
 //! so are the results, bit for bit.
 
+use std::mem::MaybeUninit;
+
 use super::exp::{CHUNK, exp_finish, exp_reduce};
 use super::simd::{dispatched, par_map, par_map2};
 
@@ -156,7 +158,7 @@ impl Slot<'_> {
 
 dispatched! {
     /// `y = x Phi(x)`, `Phi(x) = (1 + erf(x / sqrt 2)) / 2`.
-    fn forward_block(x: &[f32], y: &mut [f32]) {
+    fn forward_block(x: &[f32], y: &mut [MaybeUninit<f32>]) {
         let mut between = Between::new();
         for (xc, yc) in x.chunks(CHUNK).zip(y.chunks_mut(CHUNK)) {
             let n = xc.len();
@@ -165,7 +167,7 @@ dispatched! {
             }
             let erf = between.erf(n);
             for (i, (o, &v)) in yc[..n].iter_mut().zip(&xc[..n]).enumerate() {
-                *o = 0.5 * v * (1.0 + erf(i, v * FRAC_1_SQRT_2));
+                o.write(0.5 * v * (1.0 + erf(i, v * FRAC_1_SQRT_2)));
             }
         }
     }
@@ -173,7 +175,7 @@ dispatched! {
 
 dispatched! {
     /// `dx = g (Phi(x) + x phi(x))`, `phi(x) = exp(-x^2 / 2) / sqrt(2 pi)`.
-    fn backward_block(x: &[f32], g: &[f32], dx: &mut [f32]) {
+    fn backward_block(x: &[f32], g: &[f32], dx: &mut [MaybeUninit<f32>]) {
         let mut between = Between::new();
         for ((xc, gc), dc) in x.chunks(CHUNK).zip(g.chunks(CHUNK)).zip(dx.chunks_mut(CHUNK)) {
             let n = xc.len();
@@ -189,7 +191,7 @@ dispatched! {
             for (i, ((o, &v), &gv)) in dc[..n].iter_mut().zip(&xc[..n]).zip(&gc[..n]).enumerate() {
                 let cdf = 0.5 * (1.0 + erf(i, v * FRAC_1_SQRT_2));
                 let pdf = FRAC_1_SQRT_2PI * exp_finish(pdf_r[i], pdf_scale[i]);
-                *o = gv * (cdf + v * pdf);
+                o.write(gv * (cdf + v * pdf));
             }
         }
     }

@@ -11,8 +11,11 @@
 //! The parameter gradients are summed per fixed block of rows and the blocks added in order, so
 //! the result does not depend on how rayon splits the work (runs stay bit-reproducible).
 
+use std::mem::MaybeUninit;
+
 use rayon::prelude::*;
 
+use super::gemm::{filled, uninit};
 use super::simd::{LANES, add_into, dispatched, sum_of};
 
 /// Elements per rayon task.
@@ -45,17 +48,17 @@ fn centred_squares(xs: &[f32], mean: f32) -> f32 {
 dispatched! {
     /// Normalises each row of `x` (rows of `gamma.len()` values) into `y`, and writes the row's
     /// `(mean, rstd)` into `stats`.
-    fn rows_forward(x: &[f32], gamma: &[f32], beta: &[f32], eps: f32, y: &mut [f32], stats: &mut [f32]) {
+    fn rows_forward(x: &[f32], gamma: &[f32], beta: &[f32], eps: f32, y: &mut [MaybeUninit<f32>], stats: &mut [MaybeUninit<f32>]) {
         let d = gamma.len();
         let rows = x.chunks_exact(d).zip(y.chunks_exact_mut(d)).zip(stats.chunks_exact_mut(2));
         for ((xr, yr), st) in rows {
             let mean = sum_of(xr) / d as f32;
             let rstd = 1.0 / (centred_squares(xr, mean) / d as f32 + eps).sqrt();
             for (((o, &v), &g), &b) in yr.iter_mut().zip(xr).zip(gamma).zip(beta) {
-                *o = (v - mean) * rstd * g + b;
+                o.write((v - mean) * rstd * g + b);
             }
-            st[0] = mean;
-            st[1] = rstd;
+            st[0].write(mean);
+            st[1].write(rstd);
         }
     }
 }
@@ -65,7 +68,7 @@ dispatched! {
     /// `g xhat` and `g` added into `dgamma` and `dbeta`.
     fn rows_backward(
         x: &[f32], g: &[f32], gamma: &[f32], stats: &[f32],
-        dx: &mut [f32], dgamma: &mut [f32], dbeta: &mut [f32],
+        dx: &mut [MaybeUninit<f32>], dgamma: &mut [f32], dbeta: &mut [f32],
     ) {
         let d = gamma.len();
         let rows = x.chunks_exact(d).zip(g.chunks_exact(d)).zip(stats.chunks_exact(2)).zip(dx.chunks_exact_mut(d));
@@ -83,7 +86,7 @@ dispatched! {
             let (a, b) = (sum_h / d as f32, sum_hx / d as f32);
             for (((o, &v), &gv), &w) in dr.iter_mut().zip(xr).zip(gr).zip(gamma) {
                 let xhat = (v - mean) * rstd;
-                *o = rstd * (gv * w - a - xhat * b);
+                o.write(rstd * (gv * w - a - xhat * b));
             }
         }
     }
@@ -100,14 +103,16 @@ pub fn forward(x: &[f32], gamma: &[f32], beta: &[f32], eps: f32) -> (Vec<f32>, V
         beta.len()
     );
     let rows = x.len() / d;
-    let mut y = vec![0.0f32; x.len()];
-    let mut stats = vec![0.0f32; 2 * rows];
+    let (mut y, mut stats) = (uninit(x.len()), uninit(2 * rows));
     let per = rows_per_task(d);
-    y.par_chunks_mut(per * d)
-        .zip(stats.par_chunks_mut(per * 2))
+    y.spare_capacity_mut()[..x.len()]
+        .par_chunks_mut(per * d)
+        .zip(stats.spare_capacity_mut()[..2 * rows].par_chunks_mut(per * 2))
         .zip(x.par_chunks(per * d))
         .for_each(|((yc, sc), xc)| rows_forward(xc, gamma, beta, eps, yc, sc));
-    (y, stats)
+    // SAFETY: the tasks' blocks cover both buffers, and `rows_forward` writes every value of
+    // each row and both statistics of it.
+    unsafe { (filled(y, x.len()), filled(stats, 2 * rows)) }
 }
 
 /// The gradients `(dx, dgamma, dbeta)` of [`forward`] for the output gradient `g`.
@@ -129,8 +134,8 @@ pub fn backward(
         stats.len()
     );
     let per = rows_per_task(d);
-    let mut dx = vec![0.0f32; x.len()];
-    let partials: Vec<(Vec<f32>, Vec<f32>)> = dx
+    let mut dx = uninit(x.len());
+    let partials: Vec<(Vec<f32>, Vec<f32>)> = dx.spare_capacity_mut()[..x.len()]
         .par_chunks_mut(per * d)
         .zip(x.par_chunks(per * d).zip(g.par_chunks(per * d)))
         .zip(stats.par_chunks(per * 2))
@@ -145,7 +150,8 @@ pub fn backward(
         add_into(&mut dgamma, &pg);
         add_into(&mut dbeta, &pb);
     }
-    (dx, dgamma, dbeta)
+    // SAFETY: the tasks' blocks cover `dx`, and `rows_backward` writes every value of each row.
+    (unsafe { filled(dx, x.len()) }, dgamma, dbeta)
 }
 
 #[cfg(test)]

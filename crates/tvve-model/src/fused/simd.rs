@@ -1,6 +1,10 @@
 //! What the fused CPU kernels share: run-time AVX2 dispatch (`tvve_geom`'s) and reductions
 //! written with independent accumulators so that they vectorise.
 
+use std::mem::MaybeUninit;
+
+use super::gemm::{filled, uninit};
+
 /// Lanes of the hand-unrolled reductions (one AVX register of f32).
 pub const LANES: usize = 8;
 
@@ -76,32 +80,42 @@ pub fn sum_in_order(partials: Vec<Vec<f32>>, len: usize) -> Vec<f32> {
 }
 
 /// `f(x chunk, y chunk)` over `chunk`-element pieces on rayon's threads, into a new buffer of
-/// `x.len()` (the element-wise kernels' forward).
-pub fn par_map(x: &[f32], chunk: usize, f: impl Fn(&[f32], &mut [f32]) + Sync) -> Vec<f32> {
+/// `x.len()` (the element-wise kernels' forward). `f` must write every element of its output
+/// chunk: the buffer is not zeroed first (a pass over it that `perf` counted as `memset`).
+pub fn par_map(
+    x: &[f32],
+    chunk: usize,
+    f: impl Fn(&[f32], &mut [MaybeUninit<f32>]) + Sync,
+) -> Vec<f32> {
     use rayon::prelude::*;
-    let mut y = vec![0.0f32; x.len()];
-    y.par_chunks_mut(chunk)
+    let mut y = uninit(x.len());
+    y.spare_capacity_mut()[..x.len()]
+        .par_chunks_mut(chunk)
         .zip(x.par_chunks(chunk))
         .for_each(|(yc, xc)| f(xc, yc));
-    y
+    // SAFETY: the chunks cover the buffer and `f` writes all of each (its contract).
+    unsafe { filled(y, x.len()) }
 }
 
 /// `f(a chunk, b chunk, out chunk)` over `chunk`-element pieces on rayon's threads (the
-/// element-wise kernels' backward); `what` names the kernel if the sizes differ.
+/// element-wise kernels' backward); `what` names the kernel if the sizes differ. `f` must write
+/// every element of its output chunk, as for [`par_map`].
 pub fn par_map2(
     a: &[f32],
     b: &[f32],
     chunk: usize,
     what: &str,
-    f: impl Fn(&[f32], &[f32], &mut [f32]) + Sync,
+    f: impl Fn(&[f32], &[f32], &mut [MaybeUninit<f32>]) + Sync,
 ) -> Vec<f32> {
     use rayon::prelude::*;
     assert_eq!(a.len(), b.len(), "{what}: operand sizes differ");
-    let mut out = vec![0.0f32; a.len()];
-    out.par_chunks_mut(chunk)
+    let mut out = uninit(a.len());
+    out.spare_capacity_mut()[..a.len()]
+        .par_chunks_mut(chunk)
         .zip(a.par_chunks(chunk).zip(b.par_chunks(chunk)))
         .for_each(|(oc, (ac, bc))| f(ac, bc, oc));
-    out
+    // SAFETY: as in `par_map`.
+    unsafe { filled(out, a.len()) }
 }
 
 pub(crate) use tvve_geom::avx2_fma_dispatched as dispatched;

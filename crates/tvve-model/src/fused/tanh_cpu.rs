@@ -3,6 +3,8 @@
 //! `small` inference step in `perf`); here it is the Cephes single-precision form, which
 //! vectorises, and the backward is `g (1 - y^2)` from the kept output.
 
+use std::mem::MaybeUninit;
+
 use super::exp::exp_f32;
 use super::simd::{dispatched, par_map, par_map2};
 
@@ -31,18 +33,18 @@ pub fn tanh_f32(x: f32) -> f32 {
 
 dispatched! {
     /// `y = tanh(x)`.
-    fn forward_block(x: &[f32], y: &mut [f32]) {
+    fn forward_block(x: &[f32], y: &mut [MaybeUninit<f32>]) {
         for (o, &v) in y.iter_mut().zip(x) {
-            *o = tanh_f32(v);
+            o.write(tanh_f32(v));
         }
     }
 }
 
 dispatched! {
     /// `dx = g (1 - y^2)`.
-    fn backward_block(y: &[f32], g: &[f32], dx: &mut [f32]) {
+    fn backward_block(y: &[f32], g: &[f32], dx: &mut [MaybeUninit<f32>]) {
         for ((o, &t), &gv) in dx.iter_mut().zip(y).zip(g) {
-            *o = gv * (1.0 - t * t);
+            o.write(gv * (1.0 - t * t));
         }
     }
 }
