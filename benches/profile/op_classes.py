@@ -17,8 +17,8 @@ import sys
 CLASSES = [
     ("matmul (gemm)", r"gemm|matmul"),
     ("exp (softmax, CE)", r"expf|exp_|xflowf|softmax"),
-    ("erf (GELU)", r"erf|gelu"),
-    ("conv / deconv", r"conv"),
+    ("erf (GELU)", r"(?<!p)erf|gelu"),
+    ("conv / deconv", r"conv|im2col|col2im"),
     ("reduction", r"reduce|sum_dim|max_dim|mean_dim|argmax|cumsum"),
     ("copy / reshape", r"memmove|memcpy|copy_|permute|transpose|gather|slice|cat_"),
     ("memory (page faults, zeroing, malloc)",
