@@ -129,7 +129,8 @@ mod tests {
     /// below-range zero into the scale, which must not change a single value.
     fn one_expression(x: f32) -> f32 {
         const ROUND: f32 = 12_582_912.0;
-        let clamped = x.min(88.7).max(-87.3);
+        let clamped = if x > 88.7 { 88.7 } else { x };
+        let clamped = if clamped < -87.3 { -87.3 } else { clamped };
         let shifted = clamped.mul_add(std::f32::consts::LOG2_E, ROUND);
         let n = shifted - ROUND;
         let k = (shifted.to_bits() as i32).wrapping_sub(ROUND.to_bits() as i32);
