@@ -83,8 +83,8 @@ const FRAC_1_SQRT_2: f32 = std::f32::consts::FRAC_1_SQRT_2;
 const FRAC_1_SQRT_2PI: f32 = 0.398_942_3;
 
 /// One chunk's values between a kernel's two passes, one array per quantity (so that both
-/// passes load and store whole vectors): `erf`'s parts and the reduced arguments of its
-/// exponential, and the backward's second exponential (`phi`'s).
+/// passes load and store whole vectors): `erf(x / sqrt 2)`'s parts and the reduced argument
+/// of its exponential, and the backward's second exponential (`phi(x)`'s).
 struct Between {
     poly: [f32; CHUNK],
     series: [f32; CHUNK],
@@ -92,14 +92,6 @@ struct Between {
     erf_scale: [f32; CHUNK],
     pdf_r: [f32; CHUNK],
     pdf_scale: [f32; CHUNK],
-}
-
-/// One element's slots of [`Between`].
-struct Slot<'a> {
-    poly: &'a mut f32,
-    series: &'a mut f32,
-    erf_r: &'a mut f32,
-    erf_scale: &'a mut f32,
 }
 
 impl Between {
@@ -115,44 +107,43 @@ impl Between {
         }
     }
 
-    /// The first `n` (at most [`CHUNK`]) elements' `erf` slots, in order.
+    /// The first pass over a chunk `xc` of at most [`CHUNK`] inputs: what `erf(x / sqrt 2)`
+    /// needs before its exponential, and with `pdf` also `exp(-x^2 / 2)`'s reduced argument.
     #[inline(always)]
-    fn erf_slots(&mut self, n: usize) -> impl Iterator<Item = Slot<'_>> {
-        let parts = self.poly[..n].iter_mut().zip(&mut self.series[..n]);
-        let exp = self.erf_r[..n].iter_mut().zip(&mut self.erf_scale[..n]);
-        parts
-            .zip(exp)
-            .map(|((poly, series), (erf_r, erf_scale))| Slot {
-                poly,
-                series,
-                erf_r,
-                erf_scale,
-            })
+    fn first_pass(&mut self, xc: &[f32], pdf: bool) {
+        let n = xc.len();
+        let (poly, series) = (&mut self.poly[..n], &mut self.series[..n]);
+        let (erf_r, erf_scale) = (&mut self.erf_r[..n], &mut self.erf_scale[..n]);
+        for (i, &v) in xc.iter().enumerate() {
+            let parts = ErfParts::new(v * FRAC_1_SQRT_2);
+            (poly[i], series[i]) = (parts.poly, parts.series);
+            (erf_r[i], erf_scale[i]) = exp_reduce(parts.exp_arg());
+        }
+        if pdf {
+            let (pdf_r, pdf_scale) = (&mut self.pdf_r[..n], &mut self.pdf_scale[..n]);
+            for (i, &v) in xc.iter().enumerate() {
+                (pdf_r[i], pdf_scale[i]) = exp_reduce(-0.5 * v * v);
+            }
+        }
     }
 
-    /// `erf(x)` of each of the first `n` elements `x` from what [`Slot::put`] stored, as a
-    /// function of the element's index in the chunk and its `x`.
+    /// For the second pass over the first `n` values: `(erf(x / sqrt 2), phi(x))` of value
+    /// `i`, `x`, from [`Between::first_pass`] (`phi` only where it stored it).
     #[inline(always)]
-    fn erf(&self, n: usize) -> impl Fn(usize, f32) -> f32 + '_ {
+    fn second_pass(&self, n: usize) -> impl Fn(usize, f32) -> (f32, f32) + '_ {
         let (poly, series) = (&self.poly[..n], &self.series[..n]);
         let (erf_r, erf_scale) = (&self.erf_r[..n], &self.erf_scale[..n]);
-        move |i, x| {
+        let (pdf_r, pdf_scale) = (&self.pdf_r[..n], &self.pdf_scale[..n]);
+        move |i, v| {
+            let z = v * FRAC_1_SQRT_2;
             let parts = ErfParts {
-                ax: x.abs(),
+                ax: z.abs(),
                 poly: poly[i],
                 series: series[i],
             };
-            parts.finish(x, exp_finish(erf_r[i], erf_scale[i]))
+            let erf = parts.finish(z, exp_finish(erf_r[i], erf_scale[i]));
+            (erf, FRAC_1_SQRT_2PI * exp_finish(pdf_r[i], pdf_scale[i]))
         }
-    }
-}
-
-impl Slot<'_> {
-    /// Stores an element's `erf` parts and its exponential's reduced argument.
-    #[inline(always)]
-    fn put(self, parts: ErfParts) {
-        (*self.poly, *self.series) = (parts.poly, parts.series);
-        (*self.erf_r, *self.erf_scale) = exp_reduce(parts.exp_arg());
     }
 }
 
@@ -161,13 +152,10 @@ dispatched! {
     fn forward_block(x: &[f32], y: &mut [MaybeUninit<f32>]) {
         let mut between = Between::new();
         for (xc, yc) in x.chunks(CHUNK).zip(y.chunks_mut(CHUNK)) {
-            let n = xc.len();
-            for (slot, &v) in between.erf_slots(n).zip(xc) {
-                slot.put(ErfParts::new(v * FRAC_1_SQRT_2));
-            }
-            let erf = between.erf(n);
-            for (i, (o, &v)) in yc[..n].iter_mut().zip(&xc[..n]).enumerate() {
-                o.write(0.5 * v * (1.0 + erf(i, v * FRAC_1_SQRT_2)));
+            between.first_pass(xc, false);
+            let values = between.second_pass(xc.len());
+            for (i, (o, &v)) in yc.iter_mut().zip(xc).enumerate() {
+                o.write(0.5 * v * (1.0 + values(i, v).0));
             }
         }
     }
@@ -178,20 +166,11 @@ dispatched! {
     fn backward_block(x: &[f32], g: &[f32], dx: &mut [MaybeUninit<f32>]) {
         let mut between = Between::new();
         for ((xc, gc), dc) in x.chunks(CHUNK).zip(g.chunks(CHUNK)).zip(dx.chunks_mut(CHUNK)) {
-            let n = xc.len();
-            for (slot, &v) in between.erf_slots(n).zip(xc) {
-                slot.put(ErfParts::new(v * FRAC_1_SQRT_2));
-            }
-            let pdf_exp = between.pdf_r[..n].iter_mut().zip(&mut between.pdf_scale[..n]);
-            for ((r, s), &v) in pdf_exp.zip(xc) {
-                (*r, *s) = exp_reduce(-0.5 * v * v);
-            }
-            let erf = between.erf(n);
-            let (pdf_r, pdf_scale) = (&between.pdf_r[..n], &between.pdf_scale[..n]);
-            for (i, ((o, &v), &gv)) in dc[..n].iter_mut().zip(&xc[..n]).zip(&gc[..n]).enumerate() {
-                let cdf = 0.5 * (1.0 + erf(i, v * FRAC_1_SQRT_2));
-                let pdf = FRAC_1_SQRT_2PI * exp_finish(pdf_r[i], pdf_scale[i]);
-                o.write(gv * (cdf + v * pdf));
+            between.first_pass(xc, true);
+            let values = between.second_pass(xc.len());
+            for (i, ((o, &v), &gv)) in dc.iter_mut().zip(xc).zip(gc).enumerate() {
+                let (erf, pdf) = values(i, v);
+                o.write(gv * (0.5 * (1.0 + erf) + v * pdf));
             }
         }
     }
