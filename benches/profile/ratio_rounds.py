@@ -16,14 +16,16 @@ import sys
 
 
 def arm(path):
-    doc = json.load(open(path))
+    with open(path) as f:
+        doc = json.load(f)
     steps = doc["step_s_all"][1:]
     return doc["samples_per_s"], doc["batch"] / min(steps)
 
 
 def main():
     folder = sys.argv[1]
-    base, new = (sys.argv[2:4] + ["base", "final"][len(sys.argv[2:4]):])[:2]
+    base = sys.argv[2] if len(sys.argv) > 2 else "base"
+    new = sys.argv[3] if len(sys.argv) > 3 else "final"
     rounds = len(glob.glob(f"{folder}/bench_train_small_{new}_*.json"))
     rows = []
     for r in range(1, rounds + 1):
@@ -31,15 +33,15 @@ def main():
         rows.append((bm, nm, nm / bm, bf, nf, nf / bf))
         print(f"round {r}: median step {base} {bm:.2f} {new} {nm:.2f} ratio {nm / bm:.3f} | "
               f"fastest step {base} {bf:.2f} {new} {nf:.2f} ratio {nf / bf:.3f}")
+    column = lambda i: [row[i] for row in rows]
+    sd = lambda v: st.stdev(v) if len(v) > 1 else 0.0
     for i, name in ((2, "median-step ratio"), (5, "fastest-step ratio")):
-        v = [row[i] for row in rows]
-        spread = st.stdev(v) if len(v) > 1 else 0.0
-        print(f"{name}: mean {st.mean(v):.3f} sd {spread:.3f} median {st.median(v):.3f} "
+        v = column(i)
+        print(f"{name}: mean {st.mean(v):.3f} sd {sd(v):.3f} median {st.median(v):.3f} "
               f"range {min(v):.3f}-{max(v):.3f}")
     for i, name in ((0, base), (1, new)):
-        v = [row[i] for row in rows]
-        spread = st.stdev(v) if len(v) > 1 else 0.0
-        print(f"{name}: {st.mean(v):.2f} +- {spread:.2f} samples/s (median step)")
+        v = column(i)
+        print(f"{name}: {st.mean(v):.2f} +- {sd(v):.2f} samples/s (median step)")
 
 
 if __name__ == "__main__":
