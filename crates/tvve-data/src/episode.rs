@@ -15,7 +15,7 @@ use crate::DataError;
 use crate::demo::{CameraCalibration, Demo};
 use crate::image_io::{RgbImage, decode_mask_png, depth_from_rgb, read_rgb_png};
 use crate::layout::episode_ref;
-use crate::pickle::{Value, read_pickle};
+use crate::pickle_file::read_pickle_file;
 use crate::scan::scan_cameras;
 use crate::sidecar::{read_descriptions, read_variation};
 use crate::warning::ReadWarning;
@@ -244,13 +244,4 @@ impl Episode {
         cloud.drop_non_finite();
         Ok(cloud)
     }
-}
-
-/// Reads and decodes a pickle file.
-pub(crate) fn read_pickle_file(path: &Path) -> Result<Value, DataError> {
-    let bytes = std::fs::read(path).map_err(DataError::io(path))?;
-    read_pickle(&bytes).map_err(|source| DataError::Pickle {
-        path: path.to_path_buf(),
-        source,
-    })
 }

@@ -25,6 +25,7 @@ mod image_io;
 mod keyframes;
 mod layout;
 pub mod pickle;
+mod pickle_file;
 mod sample;
 mod scan;
 mod sidecar;

@@ -8,8 +8,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::episode::read_pickle_file;
 use crate::pickle::Value;
+use crate::pickle_file::read_pickle_file;
 use crate::warning::{INSTRUCTION_FALLBACK_RULE, ReadWarning, WarningKind, fallback_instruction};
 
 /// What the descriptions of an episode came to.
