@@ -12,7 +12,8 @@ use crate::{DataError, Demo, Episode};
 pub enum CollisionLabelFrame {
     /// Frame `k - 1`: recorded while the arm moved into `k`, so it is the flag of that motion
     /// (PerAct's `obs_tm1`, RVT-2's `_get_action`). The default: taking another frame is the
-    /// label bug of RVT issue 91 (48 % instead of 92 % on slide_block_to_color_target).
+    /// label bug reported as NVlabs/RVT#91 on RVT's public tracker (48 % instead of 92 % on
+    /// slide_block_to_color_target).
     #[default]
     BeforeKeyframe,
     /// Frame `k` (ARP's choice).

@@ -1,4 +1,4 @@
-//! Issue 17 item 2: the committed corpus of hand-made bad inputs (`tests/corpus/`, written by
+//! The committed corpus of hand-made bad inputs (`tests/corpus/`, written by
 //! `tests/corpus/make_corpus.py`), each with the error its reader must give
 //! (`tests/corpus/expected.tsv`: file, parser, expected substring). Parsers: `pickle`
 //! ([`read_pickle`]), `png` (both [`decode_depth_png`] and [`decode_mask_png`]), `depth` (only

@@ -263,8 +263,8 @@ fn broken_episodes_are_clear_errors() {
     assert!(open_err("missing frame").contains(&last.display().to_string()));
     std::fs::write(&last, &original).unwrap();
 
-    // A whole missing folder is not an error (issue 17): the camera is left out with a warning
-    // naming the folder, and asking for it by name says why.
+    // A whole missing folder is not an error (real datasets lack cameras): the camera is left
+    // out with a warning naming the folder, and asking for it by name says why.
     std::fs::rename(ep_dir.join("right_shoulder_depth"), dir.join("moved")).unwrap();
     let ep = Episode::open(&ep_dir).unwrap();
     assert!(!ep.cameras.contains(&"right_shoulder".to_string()));

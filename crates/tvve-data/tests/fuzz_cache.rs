@@ -1,4 +1,4 @@
-//! Issue 17 item 2: the sample cache reader ([`SampleCache::open`], then every record through
+//! The sample cache reader ([`SampleCache::open`], then every record through
 //! [`SampleCache::get`]) fuzzed for a bounded time. The cache is bytes from disk: a file that
 //! `tvve data cache` wrote, possibly truncated by a full disk or damaged since.
 //!

@@ -1,4 +1,5 @@
-//! Issue 17 item 2: the readers of outside bytes in tvve-data, fuzzed for a bounded time.
+//! The readers of outside bytes in tvve-data (pickles and PNGs as other tools wrote them),
+//! fuzzed for a bounded time.
 //!
 //! Each parser gets 50,000 proptest cases of mutated valid inputs (bit flips, byte overwrites,
 //! insertions, deletions, truncation, lengths and image sizes overwritten with huge values; for

@@ -1,4 +1,4 @@
-//! Issue 17: data we did not write. A stock-RLBench-layout dataset generated here with the
+//! Data we did not write. A stock-RLBench-layout dataset generated here with the
 //! crate's own writer (nothing copied from RLBench) that reproduces the quirks of
 //! `shared/reference/rlbench-format-colosseum-sim.md` section 1:
 //!

@@ -54,7 +54,8 @@ pub enum GeomError {
         max: f64,
     },
     /// A point cloud with no points left (after dropping invalid points or cropping). The anchors
-    /// crash on this during evaluation (RVT issue 67); here it is a value the caller handles.
+    /// crash on this during evaluation (reported as NVlabs/RVT#67 on RVT's public tracker); here
+    /// it is a value the caller handles.
     #[error("point cloud is empty after {stage} ({before} points before)")]
     EmptyCloud {
         /// The step that emptied it, for example `crop to scene bounds`.

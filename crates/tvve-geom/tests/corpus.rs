@@ -1,4 +1,4 @@
-//! Issue 17 item 2: the committed corpus of hand-made bad PLY files (`tests/corpus/ply/`,
+//! The committed corpus of hand-made bad PLY files (`tests/corpus/ply/`,
 //! written by `tests/corpus/make_corpus.py`), each with the error [`read_ply`] must give for it
 //! (`tests/corpus/expected.tsv`: file, expected substring of the message).
 

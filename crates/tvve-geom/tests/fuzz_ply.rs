@@ -1,4 +1,5 @@
-//! Issue 17 item 2: the PLY reader ([`read_ply_from`]) fuzzed for a bounded time.
+//! The PLY reader ([`read_ply_from`]), whose input is any file a user hands it, fuzzed for a
+//! bounded time.
 //!
 //! `FUZZ_CASES` proptest cases of mutated valid files (ascii, binary little- and big-endian, as
 //! the writer and other tools write them): bit flips, byte overwrites, insertions, deletions,

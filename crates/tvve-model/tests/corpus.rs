@@ -1,4 +1,4 @@
-//! Issue 17 item 2: the committed corpus of hand-made bad model configs (`tests/corpus/toml/`,
+//! The committed corpus of hand-made bad model configs (`tests/corpus/toml/`,
 //! written by `tests/corpus/make_corpus.py`), each with the error
 //! [`ModelConfig::from_toml_file`] must give for it (`tests/corpus/expected.tsv`: file,
 //! expected substring of the message, which must also name the file).

@@ -1,4 +1,4 @@
-//! Issue 17 item 2: model config loading ([`ModelConfig::from_toml_file`], what `tvve train
+//! Model config loading ([`ModelConfig::from_toml_file`], what `tvve train
 //! --config FILE` and every run folder's `config.toml` go through) fuzzed for a bounded time.
 //!
 //! `FUZZ_CASES` proptest cases of mutated valid files (the shipped `quick`, `small` and `paper`

@@ -10,7 +10,8 @@ pub enum RenderError {
     /// A camera or point was invalid.
     #[error(transparent)]
     Geom(#[from] GeomError),
-    /// Nothing to render: the cloud has no points (RVT issue 67 crashes here).
+    /// Nothing to render: the cloud has no points (RVT-2's renderer crashes here, reported as
+    /// NVlabs/RVT#67 on its public tracker).
     #[error("cannot render an empty point cloud")]
     EmptyCloud,
     /// No views were requested.

@@ -1,4 +1,4 @@
-//! Issue 17 item 2: the committed corpus of hand-made bad `/act` requests (`tests/corpus/`,
+//! The committed corpus of hand-made bad `/act` requests (`tests/corpus/`,
 //! written by `tests/corpus/make_corpus.py`): TVV1 binary frames (`binary/*.tvv`) and JSON
 //! bodies (`json/*.json`), each with the field its [`ApiError`] must name and a substring of
 //! its message (`tests/corpus/expected.tsv`). A request is decoded, then checked by

@@ -1,4 +1,4 @@
-//! Issue 17 item 2: the `/act` request readers of the server fuzzed for a bounded time: the
+//! The `/act` request readers of the server fuzzed for a bounded time: the
 //! TVV1 binary frame ([`decode_binary`]) and the JSON body ([`decode_json`]), each followed by
 //! the field checks and back-projection of [`prepare`] when it decodes.
 //!

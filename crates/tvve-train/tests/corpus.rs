@@ -1,4 +1,4 @@
-//! Issue 17 item 2: the committed corpus of hand-made bad run-folder files (`tests/corpus/`,
+//! The committed corpus of hand-made bad run-folder files (`tests/corpus/`,
 //! written by `tests/corpus/make_corpus.py`): weights (`model.burnpack`), `state.json`, the
 //! `latest` pointer, `config.toml`, `vocabulary.json` and `tasks.json`. Each replaces its file
 //! in a fresh run folder of an untrained tiny model, and loading must fail with a

@@ -1,4 +1,4 @@
-//! Issue 17 item 2: loading a run folder and its checkpoints fuzzed for a bounded time: the
+//! Loading a run folder and its checkpoints fuzzed for a bounded time: the
 //! weights (`model.burnpack` through [`load_model_record`], what `tvve eval`, `tvve serve` and
 //! `--resume` load through [`tvve_train::checkpoint::load_weights`], and the portable
 //! `model.safetensors` through [`load_model_bytes`]), and the small files around them

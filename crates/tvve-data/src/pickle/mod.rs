@@ -9,7 +9,7 @@
 //! [`write_pickle`] produces protocol 3 that Python loads as real instances and NumPy arrays
 //! (with rlbench installed, or stand-in classes of the same module and name).
 //!
-//! Why our own code and not a crate (issue 17 item 4): `serde-pickle` maps pickles onto serde
+//! Why our own code and not a crate: `serde-pickle` maps pickles onto serde
 //! data, whose value model has no class instance; a `GLOBAL` it does not know (such as
 //! `rlbench.demo.Demo` or NumPy's `_reconstruct`, which every RLBench file is made of) is an
 //! error or is replaced by `None`, and it cannot write class instances at all. No crate writes

@@ -3,9 +3,9 @@
 //! binary little-endian and binary big-endian files that keeps x, y, z and the colours and skips
 //! everything else. The reader never panics and never trusts the header's counts for allocation.
 //!
-//! Kept as our own code in issue 17 item 4 (libraries where a well-kept one exists): the subset
-//! needed is small, and its guarantees on outside data (no panic, allocation bounded by the
-//! input) are what `tests/fuzz_ply.rs` checks; no PLY crate was measured against it.
+//! Our own code rather than a PLY crate: the subset needed is small, and its guarantees on
+//! outside data (no panic, allocation bounded by the input) are what `tests/fuzz_ply.rs`
+//! checks; no PLY crate was measured against it.
 
 use std::fs::{self, File};
 use std::io::{self, BufRead, BufReader, BufWriter, Read, Write};
