@@ -15,18 +15,25 @@
 //! Cases: 50,000 by default (`TVVE_FUZZ_CASES` overrides); 1.6 s in the dev profile on a 2-core
 //! machine (one file write per case, in `/dev/shm` where there is one). Run: `cargo test -p
 //! tvve-data --test fuzz_cache`.
+//!
+//! Seeds (`tvve-geom/tests/fuzz_support/seeds.rs`): first the cases that failed before, from
+//! `proptest-regressions/fuzz_cache/` (committed), then the cases of a fixed seed (the same on
+//! every run) and those of the day's seed: `TVVE_FUZZ_SEED`, else today's UTC date as
+//! `YYYYMMDD` (`.ci/run` prints the one it uses). The case counts are per seed. A failure
+//! names its seed; replay it with
+//! `TVVE_FUZZ_SEED=<seed> cargo test --release --all-features -p tvve-data --test fuzz_cache`
+//! (which appends the failing case to the regressions file: commit it).
 
 use std::path::{Path, PathBuf};
 
 use proptest::prelude::*;
-use proptest::test_runner::Config;
 use tvve_data::{DataError, SampleCache, TargetAction, TrainingSample, write_cache};
 use tvve_geom::PointCloud;
 
 #[allow(dead_code)]
 mod fuzz_support;
 
-use fuzz_support::{Mutation, apply, count, largest_allocation, mutation, summary};
+use fuzz_support::{Mutation, apply, count, largest_allocation, mutation};
 
 const FUZZ_CASES: u32 = 50_000;
 
@@ -190,29 +197,18 @@ fn fuzz_sample_cache() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(FUZZ_CASES);
-    let mut runner = proptest::test_runner::TestRunner::new(Config {
+    fuzz_support::run(
+        "sample cache",
         cases,
-        failure_persistence: None,
-        ..Config::default()
-    });
-    let started = std::time::Instant::now();
-    runner
-        .run(
-            &strategy,
-            |(which, edits, repair): (usize, Vec<Mutation>, bool)| {
-                let mut bytes = bases[which].clone();
-                edits.iter().for_each(|m| apply(&mut bytes, m));
-                if repair {
-                    repair_checksums(&mut bytes);
-                }
-                check(&path, &bytes)
-            },
-        )
-        .unwrap();
-    eprintln!(
-        "sample cache: {cases} cases in {:.1?} ({})",
-        started.elapsed(),
-        summary()
+        strategy,
+        |(which, edits, repair): (usize, Vec<Mutation>, bool)| {
+            let mut bytes = bases[which].clone();
+            edits.iter().for_each(|m| apply(&mut bytes, m));
+            if repair {
+                repair_checksums(&mut bytes);
+            }
+            check(&path, &bytes)
+        },
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

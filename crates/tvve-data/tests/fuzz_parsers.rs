@@ -10,13 +10,21 @@
 //! input's size (a counting global allocator measures each call), so a declared length larger
 //! than the input is an error before anything is allocated.
 //!
-//! Cases per parser: `FUZZ_CASES` (50,000, about a second each in the dev profile; override with the environment variable
-//! `TVVE_FUZZ_CASES`). Run: `cargo test -p tvve-data --test fuzz_parsers --release`.
+//! Cases per parser: `FUZZ_CASES` (50,000, about a second each in the dev profile; override
+//! with the environment variable `TVVE_FUZZ_CASES`). Run: `cargo test -p tvve-data --test
+//! fuzz_parsers --release`.
+//!
+//! Seeds (`tvve-geom/tests/fuzz_support/seeds.rs`): first the cases that failed before, from
+//! `proptest-regressions/fuzz_parsers/` (committed), then the cases of a fixed seed (the same on
+//! every run) and those of the day's seed: `TVVE_FUZZ_SEED`, else today's UTC date as
+//! `YYYYMMDD` (`.ci/run` prints the one it uses). The case counts are per seed. A failure
+//! names its seed; replay it with
+//! `TVVE_FUZZ_SEED=<seed> cargo test --release --all-features -p tvve-data --test fuzz_parsers`
+//! (which appends the failing case to the regressions file: commit it).
 
 use std::path::Path;
 
 use proptest::prelude::*;
-use proptest::test_runner::Config;
 use tvve_data::codec::{encode_depth, encode_mask};
 use tvve_data::pickle::{NdArray, Value, read_pickle, write_pickle};
 use tvve_data::{DataError, Demo, decode_depth_png, decode_mask_png};
@@ -28,7 +36,6 @@ mod fuzz_support;
 
 use fuzz_support::{
     Mutation, apply, count, encode_png, encode_png_with, largest_allocation, mutation, repair_crcs,
-    summary,
 };
 
 const FUZZ_CASES: u32 = 50_000;
@@ -149,25 +156,11 @@ fn fuzz_pickle_reader() {
         read_pickle(b).expect("bases are valid");
     }
     let strategy = (0..bases.len(), prop::collection::vec(mutation(), 1..6));
-    let mut runner = proptest::test_runner::TestRunner::new(Config {
-        cases: cases(),
-        failure_persistence: None,
-        ..Config::default()
+    fuzz_support::run("pickle reader", cases(), strategy, |(which, edits)| {
+        let mut bytes = bases[which].clone();
+        edits.iter().for_each(|m| apply(&mut bytes, m));
+        check_pickle(&bytes)
     });
-    let started = std::time::Instant::now();
-    runner
-        .run(&strategy, |(which, edits)| {
-            let mut bytes = bases[which].clone();
-            edits.iter().for_each(|m| apply(&mut bytes, m));
-            check_pickle(&bytes)
-        })
-        .unwrap();
-    eprintln!(
-        "pickle reader: {} cases in {:.1?} ({})",
-        cases(),
-        started.elapsed(),
-        summary()
-    );
 }
 
 // ---- PNG depth and mask images ----
@@ -279,14 +272,11 @@ fn fuzz_png_depth_and_mask() {
     for b in &bases {
         decode_mask_png(b, Path::new("base.png")).expect("bases are valid");
     }
-    let mut runner = proptest::test_runner::TestRunner::new(Config {
-        cases: cases(),
-        failure_persistence: None,
-        ..Config::default()
-    });
-    let started = std::time::Instant::now();
-    runner
-        .run(&png_case(bases.len()), |case| {
+    fuzz_support::run(
+        "png depth and mask",
+        cases(),
+        png_case(bases.len()),
+        |case| {
             let mut bytes = bases[case.which].clone();
             if let Some((w, h)) = case.size {
                 bytes[16..20].copy_from_slice(&w.to_be_bytes());
@@ -297,13 +287,7 @@ fn fuzz_png_depth_and_mask() {
                 repair_crcs(&mut bytes);
             }
             check_png(&bytes)
-        })
-        .unwrap();
-    eprintln!(
-        "png depth+mask: {} cases in {:.1?} ({})",
-        cases(),
-        started.elapsed(),
-        summary()
+        },
     );
 }
 

@@ -14,6 +14,14 @@
 //! Cases: 50,000 by default (`TVVE_FUZZ_CASES` overrides); 0.4 s in the dev profile on a
 //! 2-core machine (1,000,000 cases found nothing more). Run: `cargo test -p tvve-geom --test
 //! fuzz_ply`.
+//!
+//! Seeds (`tvve-geom/tests/fuzz_support/seeds.rs`): first the cases that failed before, from
+//! `proptest-regressions/fuzz_ply/` (committed), then the cases of a fixed seed (the same on
+//! every run) and those of the day's seed: `TVVE_FUZZ_SEED`, else today's UTC date as
+//! `YYYYMMDD` (`.ci/run` prints the one it uses). The case counts are per seed. A failure
+//! names its seed; replay it with
+//! `TVVE_FUZZ_SEED=<seed> cargo test --release --all-features -p tvve-geom --test fuzz_ply`
+//! (which appends the failing case to the regressions file: commit it).
 
 use std::path::Path;
 

@@ -15,6 +15,14 @@
 //! Cases: 50,000 by default (`TVVE_FUZZ_CASES` overrides); 2 s in the dev profile on a 2-core
 //! machine (one file write per case, in `/dev/shm` where there is one; 500,000 cases found
 //! nothing more). Run: `cargo test -p tvve-model --test fuzz_config`.
+//!
+//! Seeds (`tvve-geom/tests/fuzz_support/seeds.rs`): first the cases that failed before, from
+//! `proptest-regressions/fuzz_config/` (committed), then the cases of a fixed seed (the same on
+//! every run) and those of the day's seed: `TVVE_FUZZ_SEED`, else today's UTC date as
+//! `YYYYMMDD` (`.ci/run` prints the one it uses). The case counts are per seed. A failure
+//! names its seed; replay it with
+//! `TVVE_FUZZ_SEED=<seed> cargo test --release --all-features -p tvve-model --test fuzz_config`
+//! (which appends the failing case to the regressions file: commit it).
 
 use std::path::{Path, PathBuf};
 

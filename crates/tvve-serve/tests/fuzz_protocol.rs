@@ -18,6 +18,14 @@
 //! Cases: 50,000 per encoding by default (`TVVE_FUZZ_CASES` overrides); 1.3 s for both (they
 //! run in parallel) in the dev profile on a 2-core machine (1,000,000 each found nothing more).
 //! Run: `cargo test -p tvve-serve --test fuzz_protocol`.
+//!
+//! Seeds (`tvve-geom/tests/fuzz_support/seeds.rs`): first the cases that failed before, from
+//! `proptest-regressions/fuzz_protocol/` (committed), then the cases of a fixed seed (the same on
+//! every run) and those of the day's seed: `TVVE_FUZZ_SEED`, else today's UTC date as
+//! `YYYYMMDD` (`.ci/run` prints the one it uses). The case counts are per seed. A failure
+//! names its seed; replay it with
+//! `TVVE_FUZZ_SEED=<seed> cargo test --release --all-features -p tvve-serve --test fuzz_protocol`
+//! (which appends the failing case to the regressions file: commit it).
 
 use axum::http::StatusCode;
 use proptest::prelude::*;

@@ -21,6 +21,14 @@
 //! [`FILE_CASES`] = 50,000 small files by default (`TVVE_FUZZ_CASES` overrides both); 27 s for
 //! both (they run in parallel) in the dev profile on a 2-core machine (40,000 and 300,000 found
 //! nothing more). Run: `cargo test -p tvve-train --test fuzz_checkpoint`.
+//!
+//! Seeds (`tvve-geom/tests/fuzz_support/seeds.rs`): first the cases that failed before, from
+//! `proptest-regressions/fuzz_checkpoint/` (committed), then the cases of a fixed seed (the same on
+//! every run) and those of the day's seed: `TVVE_FUZZ_SEED`, else today's UTC date as
+//! `YYYYMMDD` (`.ci/run` prints the one it uses). The case counts are per seed. A failure
+//! names its seed; replay it with
+//! `TVVE_FUZZ_SEED=<seed> cargo test --release --all-features -p tvve-train --test fuzz_checkpoint`
+//! (which appends the failing case to the regressions file: commit it).
 
 use std::path::{Path, PathBuf};
 

@@ -1,12 +1,17 @@
-//! Shared pieces of `fuzz_parsers.rs`: the counting global allocator (the largest single
-//! allocation of a thread around one parse), outcome counts, the byte mutations, and PNG chunk
-//! helpers (CRC-32 and re-encoding small images).
+//! Shared pieces of `fuzz_parsers.rs` and `fuzz_cache.rs`: the counting global allocator (the
+//! largest single allocation of a thread around one parse), outcome counts, the seeded runner
+//! (tvve-geom's `fuzz_support/seeds.rs`: a fixed seed, the day's seed, past failures replayed
+//! first), the byte mutations, and PNG chunk helpers (CRC-32 and re-encoding small images).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::{Cell, RefCell};
 use std::collections::BTreeMap;
 
 use proptest::prelude::*;
+
+// One copy of the seeding serves the fuzz tests of every crate.
+#[path = "../../../tvve-geom/tests/fuzz_support/seeds.rs"]
+pub mod seeds;
 
 // ---- the largest single allocation of this thread, measured around one parse ----
 
@@ -66,6 +71,26 @@ pub fn summary() -> String {
             .collect::<Vec<_>>()
             .join(", ")
     })
+}
+
+/// Runs `check` on `cases` values of `strategy` for each seed of [`seeds::seeds`], after the
+/// cases that failed before ([`seeds::run_seeded`]), and prints the outcome summary with the
+/// time taken.
+#[track_caller]
+pub fn run<S: Strategy>(
+    what: &str,
+    cases: u32,
+    strategy: S,
+    check: impl Fn(S::Value) -> Result<(), TestCaseError>,
+) {
+    let started = std::time::Instant::now();
+    seeds::run_seeded(what, cases, &strategy, check);
+    eprintln!(
+        "{what}: {cases} cases for each of seeds {:?} in {:.1?} ({})",
+        seeds::seeds(),
+        started.elapsed(),
+        summary()
+    );
 }
 
 /// `f`'s result and the largest single allocation it made.

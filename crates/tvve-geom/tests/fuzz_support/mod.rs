@@ -1,9 +1,10 @@
 //! Shared pieces of this crate's fuzz tests: the counting global allocator (the largest single
 //! allocation of a thread around one parse), the number of cases and a runner printing outcome
-//! counts, a scratch folder, and the mutations. `tvve-data/tests/fuzz_support` without its PNG
-//! helpers, plus the text mutations [`Mutation::Number`] and [`Mutation::DuplicateLine`]. The
-//! fuzz tests of tvve-serve, tvve-model and tvve-train include this one file by `#[path]`, so
-//! that no test-only crate is needed.
+//! counts (seeded and replaying past failures as [`seeds`] says), a scratch folder, and the
+//! mutations. `tvve-data/tests/fuzz_support` without its PNG helpers, plus the text mutations
+//! [`Mutation::Number`] and [`Mutation::DuplicateLine`]. The fuzz tests of tvve-serve,
+//! tvve-model and tvve-train include this one file by `#[path]`, so that no test-only crate is
+//! needed.
 
 #![allow(dead_code)]
 
@@ -12,7 +13,9 @@ use std::cell::{Cell, RefCell};
 use std::collections::BTreeMap;
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::TestCaseError;
+
+pub mod seeds;
 
 // ---- the largest single allocation of this thread, measured around one parse ----
 
@@ -64,23 +67,21 @@ pub fn cases(default: u32) -> u32 {
         .unwrap_or(default)
 }
 
-/// Runs `check` on `cases` values of `strategy` (no persistence file, no shrinking budget
-/// beyond proptest's default) and prints the outcome summary with the time taken.
+/// Runs `check` on `cases` values of `strategy` for each seed of [`seeds::seeds`], after the
+/// cases that failed before ([`seeds::run_seeded`]: the fixed seed, the day's seed, the
+/// regressions file), and prints the outcome summary with the time taken.
+#[track_caller]
 pub fn run<S: Strategy>(
     what: &str,
     cases: u32,
     strategy: S,
     check: impl Fn(S::Value) -> Result<(), TestCaseError>,
 ) {
-    let mut runner = TestRunner::new(Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    });
     let started = std::time::Instant::now();
-    runner.run(&strategy, check).unwrap();
+    seeds::run_seeded(what, cases, &strategy, check);
     eprintln!(
-        "{what}: {cases} cases in {:.1?} ({})",
+        "{what}: {cases} cases for each of seeds {:?} in {:.1?} ({})",
+        seeds::seeds(),
         started.elapsed(),
         summary()
     );
