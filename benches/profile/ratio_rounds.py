@@ -3,8 +3,8 @@
 
     python3 benches/profile/ratio_rounds.py DIR [BASE_ARM] [NEW_ARM]
 
-Reads DIR/bench_train_small_{ARM}_{ROUND}.json (as docs/performance/bench_*.sh write them) and
-prints, per round and summarised, two estimates of samples/s per arm: the JSON's own
+Reads DIR/bench_train_small_{ARM}_{ROUND}.json (as docs/records/performance/bench_*.sh write
+them) and prints, per round and summarised, two estimates of samples/s per arm: the JSON's own
 `samples_per_s` (the median step after the first) and the fastest step after the first. On a
 shared machine a neighbour only ever adds time, so the fastest step is the less disturbed
 one; both are printed because neither is the "right" one on a noisy day.

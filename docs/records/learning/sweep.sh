@@ -2,7 +2,7 @@
 # Stage-1 learning-rate x batch sweep at a fixed wall time (about 6 minutes of training each on a
 # 2-core machine: 225 steps of batch 4 = 52 steps of batch 16 at the measured 1.6 s / 7.0 s per
 # step), judged by held-out validation (the last 10 % of each task's episodes).
-# Usage: docs/learning/sweep.sh TVVE_BINARY DATA_DIR OUT_DIR
+# Usage: docs/records/learning/sweep.sh TVVE_BINARY DATA_DIR OUT_DIR
 # DATA_DIR: tvve sim gen --task {reach_target,push_buttons,close_drawer} --episodes 25 --seed 0
 set -euo pipefail
 tvve=$1 data=$2 out=$3

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Learning ladder, first rung: reach_target alone, default recipe, `quick` config.
-# Usage: docs/learning/ladder_reach_target.sh TVVE_BINARY OUT_DIR
+# Usage: docs/records/learning/ladder_reach_target.sh TVVE_BINARY OUT_DIR
 set -euo pipefail
 tvve=$1 out=$2
 rm -rf "$out"; mkdir -p "$out"

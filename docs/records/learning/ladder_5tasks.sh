@@ -2,7 +2,7 @@
 # Learning ladder, second rung: five tasks, default recipe, `quick` config, stage 1 only
 # (fixed views), about an hour of training on 2 cores. Resumable: run it again after a cut-off
 # and training continues from the last checkpoint (`tvve train --resume`).
-# Usage: docs/learning/ladder_5tasks.sh TVVE_BINARY OUT_DIR [STEPS]
+# Usage: docs/records/learning/ladder_5tasks.sh TVVE_BINARY OUT_DIR [STEPS]
 set -euo pipefail
 tvve=$1 out=$2 steps=${3:-6000}
 tasks="reach_target pick_and_lift take_plug_out turn_tap put_block_in_bin"

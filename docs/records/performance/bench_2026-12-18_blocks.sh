@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The same-session, interleaved comparison behind docs/performance.md's "Leaf scoring in the
+# The same-session, interleaved comparison behind docs/records/performance-log.md's "Leaf scoring in the
 # point search, larger linear blocks, steps on the pool" section:
-#   bash docs/performance/bench_2026-12-18_blocks.sh OUT_DIR BIN_DIR [ROUNDS]
+#   bash docs/records/performance/bench_2026-12-18_blocks.sh OUT_DIR BIN_DIR [ROUNDS]
 # BIN_DIR holds three release builds (`cargo build --release` at each commit):
 #   tvve-base   3e5458b, before issue 15's kernels;
 #   tvve-final  f2da95b, the previous session's main;

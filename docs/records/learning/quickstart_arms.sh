@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The quickstart arms of docs/learning.md ("Toward 60 %"), each a full `tvve quickstart`
+# The quickstart arms of docs/records/learning-runs.md ("Toward 60 %"), each a full `tvve quickstart`
 # (demos, stages 1 -> 2 -> 3, closed loop learned vs fixed views), plus the stage-1-only
 # augmentation A/B on the first arm's data. Arms 5-8 ran two at a time.
-# Usage: docs/learning/quickstart_arms.sh TVVE_BINARY OUT_DIR
+# Usage: docs/records/learning/quickstart_arms.sh TVVE_BINARY OUT_DIR
 set -euo pipefail
 tvve=$1 out=$2
 mkdir -p "$out"; cd "$out"

@@ -2,7 +2,7 @@
 # The time step in the proprioception (issue 14 item 3), A/B on paired seeds: the same data,
 # training seed, steps and evaluation seeds, with `proprio_time` off (ARP / TAVP, 3 dims) and
 # on (PerAct / RVT-2, 4 dims). Stage 1 only, fixed views; closed loop on every task.
-# Usage: docs/learning/proprio_time.sh TVVE_BINARY DATA_DIR OUT_DIR STEPS BASE_CONFIG.toml
+# Usage: docs/records/learning/proprio_time.sh TVVE_BINARY DATA_DIR OUT_DIR STEPS BASE_CONFIG.toml
 set -euo pipefail
 tvve=$1 data=$2 out=$3 steps=${4:-300} base=$5
 mkdir -p "$out"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The same-session, interleaved comparison behind docs/performance.md's "Blocked farthest point
+# The same-session, interleaved comparison behind docs/records/performance-log.md's "Blocked farthest point
 # sampling, release builds without debug info" section:
-#   bash docs/performance/bench_2026-12-18_fps.sh OUT_DIR BIN_DIR [ROUNDS]
+#   bash docs/records/performance/bench_2026-12-18_fps.sh OUT_DIR BIN_DIR [ROUNDS]
 # BIN_DIR holds three release builds (`cargo build --release --all-features` at each commit):
 #   tvve-base     3e5458b, before issue 15's kernels;
 #   tvve-before   72ee33c, the eighth change (d302bb2) without debug info: this session's start;

@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
-"""Markdown tables for docs/precision.md from the JSON files docs/precision/run.sh writes.
+"""Markdown tables for docs/records/precision-15-tasks.md from the JSON files docs/records/precision/run.sh writes.
 
-usage: python3 docs/precision/table.py [docs/precision]
+usage: python3 docs/records/precision/table.py [docs/records/precision]
 """
 import json
 import sys
 from pathlib import Path
 
-root = Path(sys.argv[1] if len(sys.argv) > 1 else "docs/precision")
+root = Path(sys.argv[1] if len(sys.argv) > 1 else "docs/records/precision")
 LEVELS = [0, 5, 10, 20]
 SWEEP = [0, 1, 2, 3, 5, 7, 10, 15, 20]
 GOAL = 80.0

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The same-session, interleaved comparison behind docs/performance.md's "Attention without kept
+# The same-session, interleaved comparison behind docs/records/performance-log.md's "Attention without kept
 # probabilities, batches in two parts" section:
-#   bash docs/performance/bench_2026-12-18_micro.sh OUT_DIR BIN_DIR [ROUNDS [FIRST [train]]]
+#   bash docs/records/performance/bench_2026-12-18_micro.sh OUT_DIR BIN_DIR [ROUNDS [FIRST [train]]]
 # (FIRST numbers the rounds from there; `train` runs only the training arms base and new.)
 # BIN_DIR holds three release builds (`cargo build --release` at each commit):
 #   tvve-base   3e5458b, before issue 15's kernels;

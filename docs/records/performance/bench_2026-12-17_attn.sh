@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The same-session, interleaved comparison behind docs/performance.md's "Fused attention and
+# The same-session, interleaved comparison behind docs/records/performance-log.md's "Fused attention and
 # linear layers" section:
-#   bash docs/performance/bench_2026-12-17_attn.sh OUT_DIR BIN_DIR
+#   bash docs/records/performance/bench_2026-12-17_attn.sh OUT_DIR BIN_DIR
 # BIN_DIR holds three release builds (`cargo build --release` at each commit):
 #   tvve-base  3e5458b, before issue 15's kernels;
 #   tvve-old   fa05806, the previous session's main;

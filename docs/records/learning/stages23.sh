@@ -4,7 +4,7 @@
 # Stage 2 is judged by its reward (the loss gap between MVEP's sampled views and the fixed
 # views, normalised; higher = MVEP's views help the frozen model more) over its last rounds,
 # stage 3 by held-out validation.
-# Usage: docs/learning/stages23.sh TVVE_BINARY DATA_DIR STAGE1_RUN OUT_DIR
+# Usage: docs/records/learning/stages23.sh TVVE_BINARY DATA_DIR STAGE1_RUN OUT_DIR
 set -euo pipefail
 tvve=$1 data=$2 stage1=$3 out=$4
 mkdir -p "$out"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The same-session, interleaved comparison behind docs/performance.md's "Row-blocked linear
+# The same-session, interleaved comparison behind docs/records/performance-log.md's "Row-blocked linear
 # layers, the inference softmax and fused convolutions" section:
-#   bash docs/performance/bench_2026-12-17_conv.sh OUT_DIR BIN_DIR
+#   bash docs/records/performance/bench_2026-12-17_conv.sh OUT_DIR BIN_DIR
 # BIN_DIR holds three release builds (`cargo build --release` at each commit):
 #   tvve-base  3e5458b, before issue 15's kernels;
 #   tvve-old   c4bb594, the previous session's main;

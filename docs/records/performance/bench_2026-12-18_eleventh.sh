@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The same-session, interleaved comparison behind docs/performance.md's "eleventh session"
+# The same-session, interleaved comparison behind docs/records/performance-log.md's "eleventh session"
 # section (a measurement only: no code changed):
-#   bash docs/performance/bench_2026-12-18_eleventh.sh OUT_DIR BIN_DIR [ROUNDS]
+#   bash docs/records/performance/bench_2026-12-18_eleventh.sh OUT_DIR BIN_DIR [ROUNDS]
 # BIN_DIR holds two release builds:
 #   tvve-base    3e5458b (`cargo build --release --locked --bin tvve`), before issue 15;
 #   tvve-final   7f2902d (`cargo test --workspace --release --all-features --locked`, as .ci/run).

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The same-session, interleaved comparison behind docs/performance.md's "tenth change" section:
-#   bash docs/performance/bench_2026-12-18_tenth.sh OUT_DIR BIN_DIR [ROUNDS]
+# The same-session, interleaved comparison behind docs/records/performance-log.md's "tenth change" section:
+#   bash docs/records/performance/bench_2026-12-18_tenth.sh OUT_DIR BIN_DIR [ROUNDS]
 # BIN_DIR holds three release builds (`cargo build --release --all-features` at each commit):
 #   tvve-base    3e5458b, before issue 15's kernels;
 #   tvve-new     ae93125, the ninth change (this session's start for training: 39402dc only
