@@ -9,7 +9,7 @@ actions and their timings. A real robot fills the same fields from its cameras.
     tvve serve --run runs/first --addr 127.0.0.1:8080 &
     python3 examples/python_client.py --url http://127.0.0.1:8080
 
-Conventions (README, "Serving a real robot"): world frame in metres; extrinsics are
+Conventions (docs/serving.md): world frame in metres; extrinsics are
 camera-to-world 4x4 in OpenCV camera axes (x right, y down, z forward); intrinsics are OpenCV's
 K (pixel centres at integer coordinates); rgb is uint8 HWC, row 0 at the top; depth is float32
 metres along the optical axis with NaN for an invalid pixel (null in JSON, which has no NaN);
