@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
-# The expert-under-noise table of docs/records/precision-15-tasks.md: `tvve eval --policy expert` on every task of
-# `tvve sim tasks` with seeded Gaussian noise on each keyframe action, position std in
-# {0,5,10,20} mm per axis x rotation std in {0,5,10,20} deg per rotation-vector component,
-# plus two one-axis sweeps at finer steps (mm alone, deg alone). One JSON per cell.
+# The expert-under-noise table of docs/records/precision-15-tasks.md: `tvve eval --policy expert`
+# on every task of `tvve sim tasks` with seeded Gaussian noise on each keyframe action, position
+# std in {0,5,10,20} mm per axis x rotation std in {0,5,10,20} deg per rotation-vector
+# component, plus two one-axis sweeps at finer steps (mm alone, deg alone). One JSON per cell.
 #
 # usage (from the project root, after `cargo build --release`):
 #   nohup nice -n 10 bash docs/records/precision/run.sh > docs/records/precision/run.log 2>&1 &
 # EPISODES (default 200), SEED (default 0) and TVVE (default target/release/tvve) override.
 set -euo pipefail
-cd "$(dirname "$0")/../.."
+cd "$(dirname "$0")/../../.."
 EPISODES=${EPISODES:-200}
 SEED=${SEED:-0}
 OUT=docs/records/precision

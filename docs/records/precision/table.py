@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Markdown tables for docs/records/precision-15-tasks.md from the JSON files docs/records/precision/run.sh writes.
+"""Markdown tables for docs/records/precision-15-tasks.md from the JSON files
+docs/records/precision/run.sh writes.
 
 usage: python3 docs/records/precision/table.py [docs/records/precision]
 """
