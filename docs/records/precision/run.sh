@@ -6,12 +6,13 @@
 #
 # usage (from the project root, after `cargo build --release`):
 #   nohup nice -n 10 bash docs/records/precision/run.sh > docs/records/precision/run.log 2>&1 &
-# EPISODES (default 200), SEED (default 0) and TVVE (default target/release/tvve) override.
+# EPISODES (default 200), SEED (default 0), TVVE (default target/release/tvve) and OUT (default
+# docs/records/precision) override.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 EPISODES=${EPISODES:-200}
 SEED=${SEED:-0}
-OUT=docs/records/precision
+OUT=${OUT:-docs/records/precision}
 # Run a private copy, so that a rebuild of target/release/tvve during the run changes nothing.
 bin=$(mktemp)
 trap 'rm -f "$bin"' EXIT
