@@ -14,23 +14,7 @@ use tvve_sim::{Env, EnvOptions, MAX_POLICY_STEPS, SimError};
 
 use crate::EvalError;
 use crate::policy::{Policy, StepLatency};
-
-/// Which episode to play.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EpisodeSpec {
-    /// Task name.
-    pub task: String,
-    /// Variation.
-    pub variation: usize,
-    /// Scene seed (an evaluation seed, see [`tvve_sim::eval_seed`]).
-    pub seed: u64,
-    /// The instruction given to the policy (one of the variation's phrasings).
-    pub instruction: String,
-    /// Repeat index.
-    pub repeat: usize,
-    /// Episode index within the repeat.
-    pub index: usize,
-}
+pub use crate::spec::EpisodeSpec;
 
 /// How an episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]

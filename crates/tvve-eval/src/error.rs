@@ -1,8 +1,9 @@
 //! Evaluation errors: each names the option, task or file involved.
 
 use tvve_model::pipeline::ObserverError;
+use tvve_plot::PlotError;
+use tvve_run::RunError;
 use tvve_sim::SimError;
-use tvve_train::TrainError;
 
 /// Why an evaluation could not run.
 #[derive(Debug, thiserror::Error)]
@@ -20,7 +21,10 @@ pub enum EvalError {
     Sim(#[from] SimError),
     /// The run could not be loaded or the model rejected an input.
     #[error(transparent)]
-    Run(#[from] TrainError),
+    Run(#[from] RunError),
+    /// A chart of the report could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
     /// A step observer (a recording) failed.
     #[error("recording the steps: {0}")]
     Observer(#[from] ObserverError),

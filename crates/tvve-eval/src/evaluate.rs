@@ -8,12 +8,13 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 use tvve_geom::{SceneBounds, SeededRng};
+use tvve_plot::quantile;
 use tvve_sim::task::task_by_name;
 use tvve_sim::{EnvOptions, Perturbation, eval_seed};
-use tvve_train::validation::quantile;
 
-use crate::episode::{EpisodeResult, EpisodeSpec, Outcome, run_episode};
+use crate::episode::{EpisodeResult, Outcome, run_episode};
 use crate::policy::Policy;
+use crate::spec::EpisodeSpec;
 use crate::{EvalError, Suite};
 
 /// Seeds between repeats (so repeats never share a scene).

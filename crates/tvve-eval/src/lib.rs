@@ -5,7 +5,7 @@
 //! - [`policy`]: what acts in an episode: a trained run ([`ModelPolicy`], with learned, fixed or
 //!   random stage-2 views), the scripted expert and a random policy (baselines and checks);
 //! - [`observe`]: a simulator frame fused into the world cloud and gripper state the model reads;
-//! - [`episode`]: one episode, RLBench's rules (at most 25 policy steps, an invalid action ends
+//! - [`spec`]: which episode to play; [`episode`]: one episode, RLBench's rules (at most 25 policy steps, an invalid action ends
 //!   it as a failure);
 //! - [`evaluate`]: tasks x episodes x repeats from evaluation seeds no training demo uses;
 //! - [`suite`]: the perturbation suites; [`compare`]: average rank over runs;
@@ -20,6 +20,7 @@ pub mod evaluate;
 pub mod observe;
 pub mod policy;
 pub mod report;
+pub mod spec;
 pub mod suite;
 
 pub use error::EvalError;

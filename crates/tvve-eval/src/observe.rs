@@ -3,8 +3,8 @@
 //! the gripper state for the proprioception.
 
 use tvve_geom::{PointCloud, SceneBounds, World};
+use tvve_run::GripperState;
 use tvve_sim::SimFrame;
-use tvve_train::run::GripperState;
 
 use crate::EvalError;
 

@@ -1,4 +1,4 @@
-//! A trained (tiny) run evaluated in closed loop with learned and fixed views: determinism,
+//! A tiny run evaluated in closed loop with learned and fixed views: determinism,
 //! latency bookkeeping, traces, and the Markdown report (SVG charts, PNG views) built from it.
 
 mod common;
@@ -8,7 +8,7 @@ use tvve_eval::report::{ReportInput, write_report};
 use tvve_eval::{EvalOptions, ModelPolicy, Suite, evaluate};
 use tvve_geom::SceneBounds;
 use tvve_model::pipeline::ViewSource;
-use tvve_train::run::TrainedRun;
+use tvve_run::TrainedRun;
 
 #[test]
 fn tiny_run_evaluates_deterministically_and_builds_a_report() {

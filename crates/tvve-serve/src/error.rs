@@ -83,7 +83,7 @@ pub enum ServeError {
         run: String,
         /// The cause.
         #[source]
-        source: tvve_train::TrainError,
+        source: tvve_run::RunError,
     },
     /// An option is out of range.
     #[error("option --{option}: {message}")]

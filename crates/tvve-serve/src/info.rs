@@ -4,9 +4,9 @@
 
 use serde_json::{Value, json};
 
+use crate::options::ServeOptions;
 use crate::protocol::{BINARY_CONTENT_TYPE, JSON_CONTENT_TYPE};
 use crate::queue::PolicyInfo;
-use crate::server::ServeOptions;
 
 /// RLBench's cameras, what a policy trained on RLBench-format data has seen.
 pub const TYPICAL_CAMERAS: [&str; 5] = [

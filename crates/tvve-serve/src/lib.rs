@@ -13,7 +13,7 @@
 //! 3. [`queue::Policy`] runs the step on the model worker (503 when the queue is full, 504 past
 //!    the timeout), and the handler replies with a [`protocol::ActReply`].
 //!
-//! `GET /info` describes the loaded run and the limits ([`info`]), `GET /healthz` answers
+//! `GET /info` describes the loaded run and the limits ([`info`], [`options`]), `GET /healthz` answers
 //! `{"status": "ok"}`. It does not train, evaluate, or pick a device: the caller passes the
 //! burn `Device`.
 //!
@@ -32,6 +32,7 @@
 pub mod camera;
 mod error;
 pub mod info;
+pub mod options;
 pub mod protocol;
 pub mod queue;
 pub mod server;
@@ -39,4 +40,5 @@ pub mod task;
 pub mod validate;
 
 pub use error::{ApiError, ServeError};
-pub use server::{ServeOptions, Server};
+pub use options::ServeOptions;
+pub use server::Server;

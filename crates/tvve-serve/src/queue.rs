@@ -20,7 +20,7 @@ use burn::tensor::Device;
 use tokio::sync::oneshot;
 use tvve_model::ModelConfig;
 use tvve_model::pipeline::{Action, StepContext, StepObserver};
-use tvve_train::run::TrainedRun;
+use tvve_run::TrainedRun;
 
 use crate::validate::PreparedRequest;
 use crate::{ApiError, ServeError};
@@ -194,7 +194,7 @@ fn work(run: &TrainedRun, jobs: Receiver<Job>, mut observer: Option<Box<dyn Step
                     eprintln!("warning: request {number}: {e}");
                 }
             }
-            Ok::<_, tvve_train::TrainError>(action)
+            Ok::<_, tvve_run::RunError>(action)
         }));
         let result = match result {
             Ok(Ok(action)) => Ok(StepDone {

@@ -6,7 +6,7 @@ use std::net::SocketAddr;
 use std::path::Path;
 use std::sync::Arc;
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use axum::body::Body;
 use axum::extract::State;
@@ -18,42 +18,15 @@ use axum::{Json, Router};
 use burn::tensor::Device;
 use http_body_util::{BodyExt, LengthLimitError, Limited};
 use tokio::sync::oneshot;
-use tvve_geom::SceneBounds;
 use tvve_model::pipeline::StepObserver;
 
 use crate::info::info_document;
+use crate::options::ServeOptions;
 use crate::protocol::reply::{view_params, virtual_cameras};
 use crate::protocol::{ActReply, Encoding, TimingsMs};
 use crate::queue::Policy;
 use crate::validate::{RequestRules, prepare};
 use crate::{ApiError, ServeError};
-
-/// How the server runs.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ServeOptions {
-    /// Scene bounds the fused cloud is cropped to (world frame, metres).
-    pub bounds: SceneBounds,
-    /// If set, only these request cameras are fused.
-    pub cameras: Option<Vec<String>>,
-    /// Requests that may wait while one runs; more are answered 503 at once.
-    pub queue: usize,
-    /// From a request's arrival to its reply; past it the answer is 504.
-    pub timeout: Duration,
-    /// Largest request body; larger ones are answered 413.
-    pub max_body_bytes: usize,
-}
-
-impl Default for ServeOptions {
-    fn default() -> Self {
-        ServeOptions {
-            bounds: SceneBounds::RLBENCH,
-            cameras: None,
-            queue: 8,
-            timeout: Duration::from_secs(30),
-            max_body_bytes: 64 << 20,
-        }
-    }
-}
 
 struct AppState {
     policy: Policy,

@@ -6,7 +6,7 @@
 use nalgebra::Matrix4;
 use tvve_geom::{PointCloud, SceneBounds, World};
 use tvve_model::pipeline::StepOptions;
-use tvve_train::run::GripperState;
+use tvve_run::GripperState;
 
 use crate::ApiError;
 use crate::camera::opencv_camera;

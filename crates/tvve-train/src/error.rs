@@ -52,7 +52,7 @@ pub enum TrainError {
     DataLayer(#[from] tvve_data::DataError),
     /// A plot could not be drawn or written.
     #[error(transparent)]
-    Plot(#[from] crate::plots::PlotError),
+    Plot(#[from] tvve_plot::PlotError),
 }
 
 impl TrainError {
@@ -61,6 +61,21 @@ impl TrainError {
         TrainError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
+        }
+    }
+}
+
+/// The run's errors keep their kind and text, so a checkpoint that fails to load reads the same
+/// whether training or evaluation loaded it.
+impl From<tvve_run::RunError> for TrainError {
+    fn from(e: tvve_run::RunError) -> Self {
+        use tvve_run::RunError;
+        match e {
+            RunError::Io { path, message } => TrainError::Io { path, message },
+            RunError::Data { path, message } => TrainError::Data { path, message },
+            RunError::Checkpoint(message) => TrainError::Checkpoint(message),
+            RunError::Option { option, message } => TrainError::Option { option, message },
+            RunError::Model(e) => TrainError::Model(e),
         }
     }
 }

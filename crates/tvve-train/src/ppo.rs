@@ -20,10 +20,10 @@ use tvve_model::mvep::{VIEW_PARAMS, ppo_loss};
 use tvve_model::pipeline::{StepOptions, Tvve, ViewSource};
 
 use crate::TrainError;
-use crate::checkpoint::{self, TrainState};
 use crate::dataset::{Dataset, mix};
 use crate::metrics::MetricsWriter;
 use crate::rewards::{COMPONENTS, OFFICIAL_WEIGHTS, RewardModel, diversity};
+use tvve_run::checkpoint::{self, TrainState};
 
 /// Settings of stage 2.
 #[derive(Debug, Clone)]

@@ -20,11 +20,11 @@ use tvve_model::pipeline::{ActionTarget, Observation, StepOptions, Tvve, ViewSou
 use tvve_model::taskmoe::RoutingStats;
 
 use crate::TrainError;
-use crate::checkpoint::{self, TrainState};
 use crate::dataset::{Dataset, mix};
 use crate::metrics::{MetricsWriter, routing_json};
 use crate::schedule::{LrSchedule, STAGE1_LR, STAGE3_LR};
 use crate::validation::{ValidationMetrics, validate};
+use tvve_run::checkpoint::{self, TrainState};
 
 /// Which supervised stage.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -218,7 +218,7 @@ fn train_on_pool(
         }
     }
     let schedule = LrSchedule::new(options.lr, options.steps);
-    let mut best = if resume {
+    let mut best: Option<ValidationMetrics> = if resume {
         checkpoint::read_best_metrics(run, stage)?
     } else {
         None

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{dataset, fresh, tiny};
-use tvve_train::checkpoint::parameter_values;
+use tvve_run::checkpoint::parameter_values;
 use tvve_train::ppo::{PpoOptions, train_ppo};
 
 fn temp_run(name: &str) -> std::path::PathBuf {

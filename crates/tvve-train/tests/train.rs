@@ -4,7 +4,7 @@
 mod common;
 
 use common::{dataset, fresh, tiny};
-use tvve_train::checkpoint::parameter_values;
+use tvve_run::checkpoint::parameter_values;
 use tvve_train::dataset::Dataset;
 use tvve_train::train::{TrainOptions, train_supervised};
 

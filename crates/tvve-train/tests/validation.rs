@@ -11,7 +11,7 @@ use std::sync::Arc;
 use common::{dataset, fresh, tiny};
 use tvve_data::{AUGMENTATION_MARGIN, EpisodeRef, TargetAction, TrainingSample};
 use tvve_geom::{PointCloud, SceneBounds, World};
-use tvve_train::checkpoint;
+use tvve_run::checkpoint;
 use tvve_train::dataset::{Dataset, split_episodes};
 use tvve_train::train::{TrainOptions, Validation, train_supervised};
 use tvve_train::validation::ValidationMetrics;
@@ -79,7 +79,7 @@ fn tiny_overfit_run_brings_the_validation_error_below_the_bound() {
         lines.matches("\"kind\":\"validation\"").count(),
         steps / every
     );
-    let plots = tvve_train::plots::plot_run(&run).unwrap();
+    let plots = tvve_plot::plot_run(&run).unwrap();
     assert!(plots.contains(&run.join("validation.svg")), "{plots:?}");
     std::fs::remove_dir_all(run).unwrap();
 }

@@ -16,7 +16,7 @@ use clap::Parser;
 fn main() -> ExitCode {
     memory::keep_large_buffers();
     let cli = cli::Cli::parse();
-    match commands::run(cli) {
+    match cli.command.run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             // A closed pipe (`tvve ... | head`) is not a failure.

@@ -9,8 +9,8 @@ use burn::tensor::Device;
 use tvve_model::ModelConfig;
 use tvve_model::pipeline::Tvve;
 use tvve_model::text::Vocabulary;
-use tvve_train::checkpoint::{TrainState, save};
-use tvve_train::run::write_run_files;
+use tvve_run::checkpoint::{TrainState, save};
+use tvve_run::folder::write_run_files;
 
 /// The README's example request body (section "Serving a real robot").
 const README_REQUEST: &str = r#"{

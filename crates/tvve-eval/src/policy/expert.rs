@@ -10,7 +10,7 @@ use tvve_sim::Env;
 use super::noise::{ActionNoise, noise_seed, perturb_action};
 use super::{Policy, PolicyStep};
 use crate::EvalError;
-use crate::episode::EpisodeSpec;
+use crate::spec::EpisodeSpec;
 
 /// The scripted expert.
 #[derive(Debug, Default)]

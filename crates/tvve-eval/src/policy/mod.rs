@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use tvve_sim::Env;
 
 use crate::EvalError;
-use crate::episode::EpisodeSpec;
+use crate::spec::EpisodeSpec;
 
 /// Wall time of one policy step by stage, milliseconds (the latency table of the report).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

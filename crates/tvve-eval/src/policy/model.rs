@@ -1,5 +1,5 @@
 //! A trained run as a policy: each step renders the simulator's cameras, fuses them into the
-//! world cloud, and runs [`tvve_train::run::TrainedRun::act`] with the chosen stage-2 views
+//! world cloud, and runs [`tvve_run::TrainedRun::act`] with the chosen stage-2 views
 //! (learned = MVEP's mean, fixed = stage 1's cube views, random = uniform in MVEP's ranges; the
 //! paper's Table 4 ablation). It can keep a few steps' views and heatmaps for the report figure.
 
@@ -9,13 +9,13 @@ use tvve_geom::{Pose, SceneBounds, SeededRng};
 use tvve_model::pipeline::{
     ActTrace, Action, Observation, StepContext, StepObserver, StepOptions, ViewSource,
 };
+use tvve_run::TrainedRun;
 use tvve_sim::Env;
-use tvve_train::run::TrainedRun;
 
 use super::{Policy, PolicyStep, StepLatency};
 use crate::EvalError;
-use crate::episode::EpisodeSpec;
 use crate::observe::{fuse_cameras, gripper_state};
+use crate::spec::EpisodeSpec;
 
 /// Points of the world cloud a trace keeps for its 3D sketch.
 const TRACE_POINTS: usize = 6000;
@@ -222,7 +222,7 @@ impl Policy for ModelPolicy {
             .run
             .model
             .act_traced(&self.run.config, &observation, &options)
-            .map_err(tvve_train::TrainError::from)?;
+            .map_err(tvve_run::RunError::from)?;
         let t = action.timings;
         let latency = StepLatency {
             point_cloud,

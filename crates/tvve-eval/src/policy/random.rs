@@ -6,7 +6,7 @@ use tvve_sim::Env;
 
 use super::{Policy, PolicyStep};
 use crate::EvalError;
-use crate::episode::EpisodeSpec;
+use crate::spec::EpisodeSpec;
 
 /// Random actions, seeded per episode.
 #[derive(Debug)]

@@ -8,7 +8,7 @@ use std::path::Path;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use tvve_train::plots::{Area, FONT, PlotError, save_svg, series_colour, short};
+use tvve_plot::{Area, FONT, PlotError, save_svg, series_colour, short};
 
 /// Height of one bar, pixels.
 const BAR_PX: u32 = 14;

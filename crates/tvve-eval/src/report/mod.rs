@@ -2,9 +2,11 @@
 //! the SVG charts of [`charts`], `success.svg` (per task, per compared policy),
 //! `perturbation.svg` (per suite condition) and `latency.svg` (per-stage breakdown), and the
 //! raster `views.png` (the learned virtual views of a few steps, [`views`]). Everything is
-//! derived from the [`crate::EvalReport`]s and traces passed in.
+//! derived from the [`crate::EvalReport`]s and traces passed in. [`json_document`] is the same
+//! evaluation as one JSON document.
 
 pub mod charts;
+mod document;
 pub mod raster;
 pub mod tables;
 pub mod views;
@@ -14,6 +16,7 @@ use std::path::{Path, PathBuf};
 
 use crate::EvalError;
 use crate::policy::ViewTrace;
+pub use document::json_document;
 pub use tables::Entry;
 
 /// What a report shows.
@@ -32,7 +35,7 @@ pub struct ReportInput {
 /// Writes `report.md` and its PNGs into `dir`; returns the Markdown path.
 pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, EvalError> {
     std::fs::create_dir_all(dir).map_err(|e| EvalError::io(dir, e))?;
-    let chart_error = |e: tvve_train::plots::PlotError| EvalError::Run(e.into());
+    let chart_error = EvalError::Plot;
     let labels: Vec<String> = input.entries.iter().map(|(l, _)| l.clone()).collect();
     let mut md = format!("# {}\n\n", input.title);
     for n in &input.notes {
@@ -103,7 +106,7 @@ pub fn write_report(dir: &Path, input: &ReportInput) -> Result<PathBuf, EvalErro
         // All-zero timings (nothing measured) leave the table without a chart.
         match charts::latency_bars(&dir.join("latency.svg"), &series, &stages) {
             Ok(()) => md.push_str("\n![latency](latency.svg)\n\n"),
-            Err(tvve_train::plots::PlotError::NoData { .. }) => {}
+            Err(tvve_plot::PlotError::NoData { .. }) => {}
             Err(e) => return Err(chart_error(e)),
         }
     }

@@ -3,19 +3,18 @@
 //! SVG would have to embed as an image anyway. Only pixels, filled rectangles and lines, saved
 //! as PNG; it draws no text (the figure's captions are written beside it, in Markdown or on
 //! stderr), so it needs no font. Every chart with axes is an SVG drawn with `plotters`
-//! ([`super::charts`], `tvve_train::plots`).
+//! ([`super::charts`], `tvve_plot`).
 
 use std::path::Path;
 
-use tvve_train::TrainError;
-use tvve_train::checkpoint::write_atomic;
+use tvve_run::{RunError, write_atomic};
 
 /// An RGB colour.
 pub type Rgb = [u8; 3];
 
 /// The raster colour of series `i`, the same as the SVG plots'.
 pub fn series_rgb(i: usize) -> Rgb {
-    let c = tvve_train::plots::series_colour(i);
+    let c = tvve_plot::series_colour(i);
     [c.0, c.1, c.2]
 }
 
@@ -88,7 +87,7 @@ impl Canvas {
     }
 
     /// Writes the PNG atomically.
-    pub fn save(&self, path: &Path) -> Result<(), TrainError> {
+    pub fn save(&self, path: &Path) -> Result<(), RunError> {
         let mut bytes = Vec::new();
         {
             let mut enc = png::Encoder::new(&mut bytes, self.width as u32, self.height as u32);
@@ -96,9 +95,9 @@ impl Canvas {
             enc.set_depth(png::BitDepth::Eight);
             let mut w = enc
                 .write_header()
-                .map_err(|e| TrainError::io(path, std::io::Error::other(e)))?;
+                .map_err(|e| RunError::io(path, std::io::Error::other(e)))?;
             w.write_image_data(&self.pixels)
-                .map_err(|e| TrainError::io(path, std::io::Error::other(e)))?;
+                .map_err(|e| RunError::io(path, std::io::Error::other(e)))?;
         }
         write_atomic(path, &bytes)
     }

@@ -15,10 +15,10 @@ use serde_json::{Value, json};
 use tvve_model::ModelConfig;
 use tvve_model::pipeline::Tvve;
 use tvve_model::text::Vocabulary;
+use tvve_run::checkpoint::{TrainState, save};
+use tvve_run::folder::write_run_files;
 use tvve_serve::protocol::encode_frame;
 use tvve_serve::{ServeOptions, Server};
-use tvve_train::checkpoint::{TrainState, save};
-use tvve_train::run::write_run_files;
 
 /// The run's tasks.
 pub const TASKS: [&str; 2] = ["open_drawer", "pick_and_lift"];

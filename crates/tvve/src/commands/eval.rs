@@ -12,10 +12,10 @@ use serde_json::{Value, json};
 use tvve_eval::episode::{EpisodeResult, Outcome};
 use tvve_eval::policy::ActionNoise;
 use tvve_eval::policy::model::{parse_views, views_name};
-use tvve_eval::report::{Entry, ReportInput, write_report};
+use tvve_eval::report::{Entry, ReportInput, json_document, write_report};
 use tvve_eval::{EvalOptions, EvalReport, ExpertPolicy, ModelPolicy, Policy, RandomPolicy, Suite};
 use tvve_geom::SceneBounds;
-use tvve_train::run::TrainedRun;
+use tvve_run::TrainedRun;
 
 /// Traced steps per task-episode for the views figure, and the most rows it gets.
 const TRACE_STEPS: usize = 3;
@@ -250,63 +250,74 @@ fn options(args: &EvalArgs, tasks: Vec<String>, bounds: SceneBounds) -> EvalOpti
 }
 
 /// Evaluates one policy with a progress bar.
-pub fn run_one(
+fn run_one(
     policy: &mut dyn Policy,
     options: &EvalOptions,
     suite: Suite,
     views: &str,
 ) -> Result<EvalReport> {
     let total = options.tasks.len() * options.episodes * options.repeats * suite.conditions().len();
-    let bar = ProgressBar::new(total as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} {bar:30} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}",
-        )
-        .expect("valid template"),
-    );
-    bar.set_prefix(policy.describe());
-    bar.enable_steady_tick(Duration::from_millis(500));
-    let (mut wins, mut done) = (0usize, 0usize);
-    let mut progress = |condition: &str, r: &EpisodeResult| {
-        done += 1;
-        wins += (r.outcome == Outcome::Success) as usize;
-        bar.inc(1);
-        bar.set_message(format!(
+    let label = policy.describe();
+    let mut bar = EpisodeBar::new(&label, total);
+    let report = tvve_eval::evaluate(policy, options, suite, views, &mut |condition, r| {
+        bar.episode(condition, r)
+    })?;
+    bar.finish(&label, &report);
+    Ok(report)
+}
+
+/// An evaluation's progress on stderr: a bar over its episodes with the running success rate,
+/// then the mean success.
+pub struct EpisodeBar {
+    bar: ProgressBar,
+    wins: usize,
+    done: usize,
+}
+
+impl EpisodeBar {
+    /// A bar for `total` episodes of policy `label`.
+    pub fn new(label: &str, total: usize) -> Self {
+        let bar = ProgressBar::new(total as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{prefix} {bar:30} {pos}/{len} [{elapsed_precise} < {eta_precise}] {msg}",
+            )
+            .expect("valid template"),
+        );
+        bar.set_prefix(label.to_string());
+        bar.enable_steady_tick(Duration::from_millis(500));
+        EpisodeBar {
+            bar,
+            wins: 0,
+            done: 0,
+        }
+    }
+
+    /// One episode played under `condition`.
+    pub fn episode(&mut self, condition: &str, r: &EpisodeResult) {
+        self.done += 1;
+        self.wins += (r.outcome == Outcome::Success) as usize;
+        self.bar.inc(1);
+        self.bar.set_message(format!(
             "{condition} {} ep {} {:?} after {} steps; success so far {:.0}%",
             r.spec.task,
             r.spec.index,
             r.outcome,
             r.steps,
-            100.0 * wins as f64 / done as f64
+            100.0 * self.wins as f64 / self.done as f64
         ));
-    };
-    let report = tvve_eval::evaluate(policy, options, suite, views, &mut progress)?;
-    bar.finish_and_clear();
-    eprintln!(
-        "{}: mean success {:.1} ± {:.1} % over {} tasks",
-        policy.describe(),
-        report.mean,
-        report.mean_std,
-        report.tasks.len()
-    );
-    Ok(report)
-}
-
-/// The `--json` document: the first entry's report at the top level (the documented keys),
-/// and every entry with its average rank under `compare` when there are several.
-pub fn json_document(entries: &[Entry]) -> Value {
-    let mut doc = serde_json::to_value(&entries[0].1).expect("report serialises");
-    if entries.len() > 1 {
-        let reports: Vec<&EvalReport> = entries.iter().map(|(_, r)| r).collect();
-        let ranks = tvve_eval::compare::average_ranks(&reports);
-        let list: Vec<Value> = entries
-            .iter()
-            .zip(ranks)
-            .map(|((label, r), rank)| json!({"label": label, "average_rank": rank, "report": r}))
-            .collect();
-        doc["compare"] = Value::Array(list);
     }
-    doc
+
+    /// Clears the bar and prints the mean success of `report`.
+    pub fn finish(self, label: &str, report: &EvalReport) {
+        self.bar.finish_and_clear();
+        eprintln!(
+            "{label}: mean success {:.1} ± {:.1} % over {} tasks",
+            report.mean,
+            report.mean_std,
+            report.tasks.len()
+        );
+    }
 }
 
 /// The entries of an earlier `--json` file.

@@ -1,22 +1,19 @@
-//! `tvve quickstart`: from nothing to a result on the built-in simulator, CPU only — expert
-//! demos for three tasks (reach_target and two multi-keyframe tasks, turn_tap and
-//! toilet_seat_down, whose instructions leave at most two objects to choose from: in 15 CPU
-//! minutes the policy learns where to act far sooner than which object an instruction names,
-//! docs/learning.md), the three training stages of the `quick` config with held-out
-//! validation, closed-loop evaluation of learned vs fixed stage-2 views, the report, and the
-//! validation errors beside the success table. Each step is the same code path
-//! as its own command (`sim gen`, `train`, `eval`), so the quickstart is also an end-to-end check.
+//! `tvve quickstart`: its arguments and one call of the library's quickstart pipeline
+//! (`tvve::quickstart::run_quickstart`), whose progress is drawn with the same bars as
+//! `tvve sim gen`, `tvve train` and `tvve eval`. The default tasks are reach_target and two
+//! multi-keyframe tasks, turn_tap and toilet_seat_down, whose instructions leave at most two
+//! objects to choose from: in 15 CPU minutes the policy learns where to act far sooner than
+//! which object an instruction names (docs/learning.md).
 
 use std::path::PathBuf;
-use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use tvve::quickstart::{PHASES, QuickstartPlan, QuickstartProgress, run_quickstart};
 
-use super::eval::{EvalArgs, run as eval};
-use super::sim::gen_demos;
-use super::train::run as train;
-use crate::cli::{SimGenArgs, TrainArgs};
+use super::eval::EpisodeBar;
+use super::train::{MicroBatchesArg, StageBar};
 
 #[derive(Debug, Clone, Args)]
 pub struct QuickstartArgs {
@@ -51,103 +48,121 @@ pub struct QuickstartArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     #[command(flatten)]
-    pub micro: crate::cli::MicroBatchesArg,
+    pub micro: MicroBatchesArg,
     #[command(flatten)]
     pub device: crate::compute::DeviceArg,
 }
 
+/// `tvve quickstart ...`: one call of the quickstart pipeline.
 pub fn run(args: &QuickstartArgs) -> Result<()> {
-    let start = Instant::now();
-    let (data, run_dir, report) = (
-        args.out.join("data"),
-        args.out.join("run"),
-        args.out.join("report"),
-    );
-    for dir in [&data, &run_dir, &report] {
-        if dir.exists() {
-            std::fs::remove_dir_all(dir).with_context(|| format!("clearing {}", dir.display()))?;
-        }
-    }
-    let phase = |n: usize, what: &str| {
-        eprintln!(
-            "\n[{n}/5] {what} ({:.0} s so far)",
-            start.elapsed().as_secs_f64()
-        );
-    };
-    phase(1, "expert demonstrations");
-    for task in &args.tasks {
-        gen_demos(&SimGenArgs {
-            task: task.clone(),
-            episodes: args.demos,
-            out: data.clone(),
-            seed: args.seed,
-            variation: None,
-            size: 128,
-            perturb: Vec::new(),
-        })?;
-    }
-    let stage = |stage: &str, steps: usize| TrainArgs {
-        config: args.config.clone(),
-        data: data.clone(),
-        out: run_dir.clone(),
-        stage: stage.into(),
-        steps,
-        batch: 4,
-        lr: None,
-        seed: args.seed,
-        checkpoint_every: steps.max(1),
-        no_augment: false,
-        resume: false,
-        val: None,
-        val_fraction: 0.1,
-        // Five validations per stage (a tenth of the run is the default): each costs 2-3 s.
-        val_every: (steps / 5).max(1),
-        val_max: 24,
-        micro: args.micro,
-        device: args.device,
-    };
-    phase(2, "stage 1: fixed views");
-    train(&stage("1", args.steps))?;
-    phase(3, "stage 2: PPO on the view policy");
-    train(&stage("2", args.rounds.max(1)))?;
-    phase(4, "stage 3: fine-tune with the learned views");
-    train(&stage("3", (args.steps / 6).max(2)))?;
-    phase(5, "closed-loop evaluation: learned vs fixed views");
-    eval(&EvalArgs {
-        run: Some(run_dir.clone()),
-        checkpoint: "latest".into(),
-        policy: None,
+    let plan = QuickstartPlan {
+        out: args.out.clone(),
         tasks: args.tasks.clone(),
+        demos: args.demos,
+        config: args.config.clone(),
+        steps: args.steps,
+        rounds: args.rounds,
         episodes: args.episodes,
-        repeats: 1,
-        views: vec!["learned".into(), "fixed".into()],
-        suite: "none".into(),
         seed: args.seed,
-        compare: Vec::new(),
-        bounds: Vec::new(),
-        json: Some(report.join("eval.json")),
-        report: Some(report.clone()),
-        noise_mm: None,
-        noise_deg: None,
-        rerun: None,
-        device: args.device,
-    })?;
-    // The held-out errors beside the success table: what the policy gets wrong, in mm and deg.
-    let rows = tvve_train::validation::last_validations(&run_dir)?;
-    let mut table = tvve_train::validation::validation_table(&rows);
-    if let Some((stage, step, last)) = rows.last() {
-        table += &format!(
-            "\nper task, stage {stage} step {step}:\n{}",
-            tvve_train::validation::per_task_table(last)
-        );
+        micro_batches: args.micro.micro_batches,
+        device: args.device.burn_device()?,
+        notes: vec![format!(
+            "command: `tvve {}`",
+            std::env::args().skip(1).collect::<Vec<_>>().join(" ")
+        )],
+    };
+    let mut view = ProgressView {
+        data: args.out.join("data"),
+        demos: None,
+        training: None,
+        episodes: None,
+    };
+    let report = run_quickstart(&plan, &mut |p| view.show(&p))?;
+    eprintln!("\n{}", report.success_table);
+    if let Some(t) = &report.first_action_table {
+        eprintln!("{t}");
     }
-    eprintln!("\nheld-out validation (episodes no demo of training comes from):\n{table}");
-    std::fs::write(report.join("validation.md"), &table)
-        .with_context(|| format!("writing {}", report.join("validation.md").display()))?;
+    eprintln!("report: {}", report.report_md.display());
+    eprintln!("json: {}", report.eval_json.display());
+    eprintln!(
+        "\nheld-out validation (episodes no demo of training comes from):\n{}",
+        report.validation_table
+    );
     eprintln!(
         "\nquickstart done in {:.1} min: report {}",
-        start.elapsed().as_secs_f64() / 60.0,
-        report.join("report.md").display()
+        report.elapsed_s / 60.0,
+        report.report_md.display()
     );
     Ok(())
+}
+
+/// The bar of whichever phase is running.
+struct ProgressView {
+    data: PathBuf,
+    demos: Option<ProgressBar>,
+    training: Option<StageBar>,
+    episodes: Option<EpisodeBar>,
+}
+
+impl ProgressView {
+    fn show(&mut self, p: &QuickstartProgress) {
+        match p {
+            QuickstartProgress::Phase { number, elapsed_s } => eprintln!(
+                "\n[{number}/{}] {} ({elapsed_s:.0} s so far)",
+                PHASES.len(),
+                PHASES[number - 1]
+            ),
+            QuickstartProgress::DemosStarted { task, episodes } => {
+                let bar = ProgressBar::new(*episodes as u64).with_style(
+                    ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} episodes ({eta})")
+                        .expect("valid template")
+                        .progress_chars("=> "),
+                );
+                bar.set_message(format!("generating {task}"));
+                self.demos = Some(bar);
+            }
+            QuickstartProgress::DemoWritten { written } => {
+                if let Some(bar) = &self.demos {
+                    bar.set_position(*written as u64);
+                }
+            }
+            QuickstartProgress::DemosWritten { task, summary } => {
+                if let Some(bar) = self.demos.take() {
+                    bar.finish_and_clear();
+                }
+                eprintln!(
+                    "wrote {} episodes of {task} to {} (seeds {}..{}, {} expert failures skipped)",
+                    summary.written,
+                    self.data.display(),
+                    summary.seeds.start,
+                    summary.seeds.end,
+                    summary.skipped
+                );
+            }
+            QuickstartProgress::TrainingPlanned(request) => {
+                self.training = Some(StageBar::new(&request.out, &request.held_out));
+            }
+            QuickstartProgress::Training(t) => {
+                if let Some(bar) = &mut self.training {
+                    bar.show(t);
+                }
+            }
+            QuickstartProgress::RunLoaded { run, checkpoint } => {
+                eprintln!("run {}: checkpoint {}", run.display(), checkpoint.display())
+            }
+            QuickstartProgress::EvaluationStarted { policy, episodes } => {
+                self.episodes = Some(EpisodeBar::new(policy, *episodes));
+            }
+            QuickstartProgress::Episode { condition, result } => {
+                if let Some(bar) = &mut self.episodes {
+                    bar.episode(condition, result);
+                }
+            }
+            QuickstartProgress::Evaluated { policy, report } => {
+                if let Some(bar) = self.episodes.take() {
+                    bar.finish(policy, report);
+                }
+            }
+        }
+    }
 }

@@ -1,17 +1,69 @@
 //! `tvve render`: a cloud from an episode frame, a PLY file or the built-in tabletop -> cropped, normalised into
 //! the cube -> rendered into the requested views -> PNGs and a `views.json` describing them.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
 use serde_json::json;
 use tvve_geom::{PlyFormat, PointCloud, Projection, Similarity, World, read_ply, write_ply};
 use tvve_render::scene::{TabletopScene, rlbench_like_cameras};
 use tvve_render::{RenderOptions, Renderer};
 
-use crate::cli::{ProjectionArg, RenderArgs};
 use crate::png_out::{view_depth, write_png};
 use crate::view_spec::{parse_bounds, parse_views};
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// An RLBench-format episode folder: renders the fused cloud of `--frame` from all its
+    /// cameras.
+    #[arg(conflicts_with_all = ["ply", "demo"], required_unless_present_any = ["ply", "demo"], requires = "frame")]
+    pub episode: Option<PathBuf>,
+    /// Frame of the episode.
+    #[arg(long)]
+    pub frame: Option<usize>,
+    /// PLY file to render (ascii or binary little-endian; x y z, optional red green blue).
+    #[arg(long, conflicts_with = "demo")]
+    pub ply: Option<PathBuf>,
+    /// Render the built-in procedural tabletop (seen by 4 RLBench-like RGB-D cameras) instead of
+    /// a PLY file; also writes it as `scene.ply` into the output folder.
+    #[arg(long)]
+    pub demo: bool,
+    /// Seed of the demo scene.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Views: `cube` (RVT-2's top, front, right) or `lookat:THETA,PHI,R,THETA_UP,PHI_UP[;...]`
+    /// with angles in degrees (the paper's look-at parameters; the camera looks at the cube
+    /// centre from distance R in cube units, e.g. `lookat:60,30,1.2,0,0`).
+    #[arg(long, default_value = "cube")]
+    pub views: String,
+    /// Projection of look-at views: orthographic (2x2 window, as the official code) or
+    /// perspective (vertical field of view `--fov`).
+    #[arg(long, value_enum, default_value_t = ProjectionArg::Orthographic)]
+    pub projection: ProjectionArg,
+    /// Vertical field of view in degrees for `--projection perspective`.
+    #[arg(long, default_value_t = 60.0)]
+    pub fov: f64,
+    /// Image size in pixels (square).
+    #[arg(long, default_value_t = 224)]
+    pub size: usize,
+    /// Scene bounds: `rlbench` ([-0.3,-0.5,0.6,0.7,0.5,1.6]), `fit` (the cloud's bounding box),
+    /// or `x0,y0,z0,x1,y1,z1` in metres.
+    #[arg(long, default_value = "rlbench", allow_hyphen_values = true)]
+    pub bounds: String,
+    /// Splat radius in pixels (default: RVT-2's 0.012 cube units at this size; 1.344 px at 224).
+    #[arg(long)]
+    pub splat_radius: Option<f32>,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ProjectionArg {
+    Orthographic,
+    Perspective,
+}
 
 /// Camera size of the demo's RGB-D sensors (RLBench's 128 px).
 const DEMO_SENSOR_SIZE: usize = 128;

@@ -1,170 +1,267 @@
-//! `tvve train`: loads the dataset (and its held-out validation episodes), writes the run's
-//! config and vocabulary, and runs a stage (1 and 3 supervised, 2 PPO) with a progress bar
-//! (ETA, current losses or rewards, the last validation errors).
+//! `tvve train`: its arguments, turned into one call of tvve-train's training pipeline
+//! (`tvve_train::pipeline::run_training`), whose progress is drawn as a bar per stage (ETA,
+//! current losses or rewards, the last validation errors).
 
-use std::sync::Arc;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
+use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use tvve_data::TrainingSample;
-use tvve_model::ModelConfig;
-use tvve_model::pipeline::Tvve;
-use tvve_train::checkpoint;
-use tvve_train::dataset::Dataset;
-use tvve_train::ppo::{PpoOptions, train_ppo};
-use tvve_train::train::{Stage, TrainOptions, Validation, train_supervised};
-use tvve_train::validation::subset;
+use tvve_train::pipeline::{
+    HeldOut, StagePlan, TrainProgress, TrainRequest, TrainStage, run_training,
+};
 
-use crate::cli::TrainArgs;
+#[derive(Debug, Clone, Args)]
+pub struct TrainArgs {
+    /// `quick` (64² views, the quickstart's), `small` (112²), `paper` (224²), `tiny` (32², for
+    /// smoke runs) or a TOML file (copy crates/tvve-model/configs/*.toml).
+    #[arg(long, default_value = "small")]
+    pub config: String,
+    /// Dataset folder (either RLBench layout, e.g. from `tvve sim gen`).
+    #[arg(long)]
+    pub data: std::path::PathBuf,
+    /// Run folder.
+    #[arg(long)]
+    pub out: std::path::PathBuf,
+    /// Stage: 1 (fixed views), 2 (PPO on MVEP from the run's latest checkpoint), 3 (fine-tune
+    /// with MVEP's views, MVEP frozen, from the run's latest checkpoint), or `all` (1, 2, 3 in
+    /// turn, each for --steps steps; stage 2 counts rounds).
+    #[arg(long, default_value = "1")]
+    pub stage: String,
+    /// Steps of the stage (stage 2: collection rounds).
+    #[arg(long, default_value_t = 1000)]
+    pub steps: usize,
+    /// Samples per step. At a fixed wall time batch 4 beat batch 16 in the sweep (more steps
+    /// for the same samples; docs/learning.md).
+    #[arg(long, default_value_t = 4)]
+    pub batch: usize,
+    /// Peak learning rate per optimizer step (LAMB), the same whatever --batch: it is not
+    /// multiplied by the batch size. Warm-up over the first tenth of the steps (at most 2000),
+    /// then cosine to a hundredth. Default: 2.4e-3 for stages 1 and 3 (RVT-2's 1.25e-5 per
+    /// sample x its batch 192), 1.6e-3 (constant) for stage 2's PPO. docs/learning.md
+    /// has the sweep behind these.
+    #[arg(long)]
+    pub lr: Option<f64>,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Checkpoint every N steps (and at the end).
+    #[arg(long, default_value_t = 200)]
+    pub checkpoint_every: usize,
+    /// Turn off SE(3) and rgb augmentation.
+    #[arg(long)]
+    pub no_augment: bool,
+    /// Held-out validation episodes (a dataset folder made from other seeds, e.g. `tvve sim
+    /// gen --seed 100000`). Without it, --val-fraction of each task's episodes are held out.
+    #[arg(long)]
+    pub val: Option<std::path::PathBuf>,
+    /// Share of each task's episodes held out for validation when --val is not given (the last
+    /// ones in folder order; at least one of a task with 5 or more). 0 turns validation off.
+    #[arg(long, default_value_t = 0.1)]
+    pub val_fraction: f64,
+    /// Validate every N steps (and at the end); 0 picks a tenth of the run. The best
+    /// checkpoint by validation is kept as RUN/checkpoints/best (`tvve eval --checkpoint best`).
+    #[arg(long, default_value_t = 0)]
+    pub val_every: usize,
+    /// At most this many validation samples (spread evenly over the held-out ones); each costs
+    /// one inference step per validation.
+    #[arg(long, default_value_t = 48)]
+    pub val_max: usize,
+    #[command(flatten)]
+    pub micro: MicroBatchesArg,
+    /// Continue from RUN's latest checkpoint.
+    #[arg(long)]
+    pub resume: bool,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
+}
 
+/// `--micro-batches` of the commands that train.
+#[derive(Debug, Clone, Copy, Args)]
+pub struct MicroBatchesArg {
+    /// Split each batch into this many parts, run forward and backward on separate replicas
+    /// of the model (concurrently, one per core) and average their gradients, as
+    /// data-parallel training does over devices. TaskMoE's balance terms and capacities are
+    /// then per part. 1 runs each batch as one graph. The results depend on this number,
+    /// never on the thread count.
+    #[arg(
+        long,
+        default_value_t = 2,
+        value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..)
+    )]
+    pub micro_batches: usize,
+}
+
+/// `tvve train ...`: one call of the training pipeline.
 pub fn run(args: &TrainArgs) -> Result<()> {
-    match args.stage.as_str() {
-        "1" => run_supervised(args, Stage::FixedViews),
-        "2" => run_ppo(args),
-        "3" => run_supervised(args, Stage::FineTune),
-        "all" => {
-            run_supervised(args, Stage::FixedViews)?;
-            let next = TrainArgs {
-                resume: false,
-                ..args.clone()
-            };
-            run_ppo(&next)?;
-            run_supervised(&next, Stage::FineTune)
-        }
-        s => bail!("--stage {s}: expected 1, 2, 3 or all"),
-    }
-}
-
-fn run_supervised(args: &TrainArgs, stage: Stage) -> Result<()> {
-    let (config, data, val) = load(args)?;
-    let device = args.device.burn_device()?.autodiff();
-    device.seed(args.seed);
-    let mut model = Tvve::new(&config, data.vocabulary.len(), &device);
-    if stage == Stage::FineTune && !args.resume {
-        model = from_latest(&args.out, model, "stage 3")?;
-    }
-    let defaults = match stage {
-        Stage::FixedViews => TrainOptions::stage1(args.steps, args.batch),
-        Stage::FineTune => TrainOptions::stage3(args.steps, args.batch),
-    };
-    let validation = (!val.is_empty()).then(|| Validation {
-        samples: Arc::new(subset(&val, args.val_max)),
-        every: match args.val_every {
-            0 => (args.steps / 10).max(1),
-            n => n,
-        },
-    });
-    let options = TrainOptions {
-        lr: args.lr.unwrap_or(defaults.lr),
-        seed: args.seed,
-        checkpoint_every: args.checkpoint_every,
-        augment: !args.no_augment,
-        validation,
-        micro_batches: args.micro.micro_batches,
-        ..defaults
-    };
-    eprintln!(
-        "stage {}: {} steps of batch {}, peak lr {:.2e} per step",
-        stage.number(),
-        args.steps,
-        args.batch,
-        options.lr
-    );
-    let bar = bar(args.steps);
-    let mut last_val = String::new();
-    let (_, last) = train_supervised(
-        &args.out,
-        &config,
-        &data,
-        model,
-        &options,
-        args.resume,
-        |r| {
-            bar.set_position(r.done as u64);
-            if let Some(v) = &r.validation {
-                last_val = v.summary();
-                let line = format!("step {}: {last_val}", r.done);
-                // A hidden bar (stderr not a terminal: logs, nohup) prints nothing itself.
-                if bar.is_hidden() {
-                    eprintln!("{line}");
-                } else {
-                    bar.println(line);
-                }
-            }
-            let parts: Vec<String> = r
-                .components
-                .iter()
-                .map(|(n, v)| format!("{n} {v:.2}"))
-                .collect();
-            bar.set_message(format!(
-                "loss {:.3} ({}) lr {:.2e} | {last_val}",
-                r.loss,
-                parts.join(", "),
-                r.lr
-            ));
-        },
-    )?;
-    bar.finish();
-    eprintln!("checkpoint: {}", last.display());
-    if let Some(best) = checkpoint::best(&args.out)? {
-        eprintln!("best by validation: {}", best.display());
-    }
-    eprintln!("metrics: {}", args.out.join("metrics.jsonl").display());
-    plot(&args.out)
-}
-
-/// Draws the run's plots and names them.
-pub fn plot(run: &std::path::Path) -> Result<()> {
-    for p in tvve_train::plots::plot_run(run)? {
-        eprintln!("plot: {}", p.display());
-    }
+    let request = request(args)?;
+    let mut bar = StageBar::new(&request.out, &request.held_out);
+    run_training(&request, &mut |p| bar.show(&p))?;
     Ok(())
 }
 
-/// Loads the config, the training data and the validation samples, and writes the run's
-/// config, vocabulary and task list.
-fn load(args: &TrainArgs) -> Result<(ModelConfig, Dataset, Vec<TrainingSample>)> {
-    let config = ModelConfig::resolve(&args.config)?;
-    eprintln!("loading {} ...", args.data.display());
-    let (data, val) = match &args.val {
-        Some(dir) => {
-            let data = Dataset::load(&args.data)?;
-            let val = Dataset::load(dir)
-                .with_context(|| format!("--val {}", dir.display()))?
-                .samples;
-            (data, val)
-        }
-        None => Dataset::load_split(&args.data, args.val_fraction)?,
-    };
-    data.check(&config)?;
-    data.check_disjoint(&val)?;
-    eprintln!(
-        "{} samples, {} tasks ({}), {} words; {} validation samples ({})",
-        data.samples.len(),
-        data.tasks.len(),
-        data.tasks.join(", "),
-        data.vocabulary.len(),
-        val.len(),
-        match &args.val {
-            Some(dir) => format!("from {}", dir.display()),
-            None if val.is_empty() => "none held out".into(),
-            None => format!(
-                "the last {:.0} % of each task's episodes",
-                100.0 * args.val_fraction
-            ),
-        }
-    );
-    tvve_train::run::write_run_files(&args.out, &config, &data.vocabulary, &data.tasks)?;
-    Ok((config, data, val))
+/// The stages `--stage` names.
+fn stages(stage: &str) -> Result<Vec<TrainStage>> {
+    Ok(match stage {
+        "1" => vec![TrainStage::FixedViews],
+        "2" => vec![TrainStage::ViewPolicy],
+        "3" => vec![TrainStage::FineTune],
+        "all" => vec![
+            TrainStage::FixedViews,
+            TrainStage::ViewPolicy,
+            TrainStage::FineTune,
+        ],
+        s => bail!("--stage {s}: expected 1, 2, 3 or all"),
+    })
 }
 
-/// `model` with the weights of the run's latest checkpoint (stages 2 and 3 start from it).
-fn from_latest(run: &std::path::Path, model: Tvve, what: &str) -> Result<Tvve> {
-    let dir = checkpoint::latest(run)?
-        .with_context(|| format!("{what} needs a checkpoint in {}", run.display()))?;
-    eprintln!("starting from {}", dir.display());
-    Ok(checkpoint::load_weights(model, &dir)?)
+/// The pipeline's request for these arguments: every stage runs --steps steps.
+pub fn request(args: &TrainArgs) -> Result<TrainRequest> {
+    let stages = stages(&args.stage)?;
+    Ok(TrainRequest {
+        config: args.config.clone(),
+        data: args.data.clone(),
+        out: args.out.clone(),
+        held_out: match &args.val {
+            Some(dir) => HeldOut::Folder(dir.clone()),
+            None => HeldOut::Fraction(args.val_fraction),
+        },
+        val_max: args.val_max,
+        stages: stages
+            .into_iter()
+            .map(|stage| StagePlan {
+                stage,
+                steps: args.steps,
+                checkpoint_every: args.checkpoint_every,
+                val_every: args.val_every,
+            })
+            .collect(),
+        batch: args.batch,
+        lr: args.lr,
+        seed: args.seed,
+        augment: !args.no_augment,
+        micro_batches: args.micro.micro_batches,
+        resume: args.resume,
+        device: args.device.burn_device()?,
+    })
+}
+
+/// The training pipeline's progress on stderr: the data summary, one bar per stage, the
+/// checkpoints and plots written.
+pub struct StageBar {
+    bar: Option<ProgressBar>,
+    last_val: String,
+    run: PathBuf,
+    held_out: HeldOut,
+}
+
+impl StageBar {
+    /// Nothing drawn yet, for a run into `run` validated on `held_out`.
+    pub fn new(run: &Path, held_out: &HeldOut) -> Self {
+        StageBar {
+            bar: None,
+            last_val: String::new(),
+            run: run.to_path_buf(),
+            held_out: held_out.clone(),
+        }
+    }
+
+    /// Where the `count` validation samples came from, in words.
+    fn held_out_words(&self, count: usize) -> String {
+        match &self.held_out {
+            HeldOut::Folder(dir) => format!("from {}", dir.display()),
+            HeldOut::Fraction(_) if count == 0 => "none held out".into(),
+            HeldOut::Fraction(f) => format!("the last {:.0} % of each task's episodes", 100.0 * f),
+        }
+    }
+
+    /// Shows one progress report.
+    pub fn show(&mut self, p: &TrainProgress) {
+        match p {
+            TrainProgress::Loading { data } => eprintln!("loading {} ...", data.display()),
+            TrainProgress::Loaded {
+                samples,
+                tasks,
+                words,
+                validation,
+            } => eprintln!(
+                "{samples} samples, {} tasks ({}), {words} words; {validation} validation samples ({})",
+                tasks.len(),
+                tasks.join(", "),
+                self.held_out_words(*validation),
+            ),
+            TrainProgress::StartingFrom { checkpoint } => {
+                eprintln!("starting from {}", checkpoint.display())
+            }
+            TrainProgress::StageStarted {
+                stage,
+                steps,
+                batch,
+                lr,
+            } => {
+                if *stage != TrainStage::ViewPolicy {
+                    eprintln!(
+                        "stage {}: {steps} steps of batch {batch}, peak lr {lr:.2e} per step",
+                        stage.number()
+                    );
+                }
+                self.last_val.clear();
+                self.bar = Some(bar(*steps));
+            }
+            TrainProgress::Step(r) => {
+                let Some(bar) = &self.bar else { return };
+                bar.set_position(r.done as u64);
+                if let Some(v) = &r.validation {
+                    self.last_val = v.summary();
+                    let line = format!("step {}: {}", r.done, self.last_val);
+                    // A hidden bar (stderr not a terminal: logs, nohup) prints nothing itself.
+                    if bar.is_hidden() {
+                        eprintln!("{line}");
+                    } else {
+                        bar.println(line);
+                    }
+                }
+                let parts: Vec<String> = r
+                    .components
+                    .iter()
+                    .map(|(n, v)| format!("{n} {v:.2}"))
+                    .collect();
+                bar.set_message(format!(
+                    "loss {:.3} ({}) lr {:.2e} | {}",
+                    r.loss,
+                    parts.join(", "),
+                    r.lr,
+                    self.last_val
+                ));
+            }
+            TrainProgress::Round(r) => {
+                let Some(bar) = &self.bar else { return };
+                bar.set_position(r.done as u64);
+                bar.set_message(format!(
+                    "reward {:.3} (fine gap {:.3}, diversity {:.3}) ppo {:.3}",
+                    r.reward, r.raw_means[0], r.raw_means[5], r.loss
+                ));
+            }
+            TrainProgress::StageFinished {
+                stage,
+                checkpoint,
+                best,
+            } => {
+                if let Some(bar) = self.bar.take() {
+                    bar.finish();
+                }
+                eprintln!("checkpoint: {}", checkpoint.display());
+                if *stage != TrainStage::ViewPolicy {
+                    if let Some(best) = best {
+                        eprintln!("best by validation: {}", best.display());
+                    }
+                    eprintln!("metrics: {}", self.run.join("metrics.jsonl").display());
+                }
+            }
+            TrainProgress::Plotted { plot } => eprintln!("plot: {}", plot.display()),
+        }
+    }
 }
 
 fn bar(total: usize) -> ProgressBar {
@@ -177,41 +274,4 @@ fn bar(total: usize) -> ProgressBar {
     );
     bar.enable_steady_tick(Duration::from_millis(500));
     bar
-}
-
-/// Stage 2: PPO on MVEP from the run's latest (stage-1) checkpoint.
-fn run_ppo(args: &TrainArgs) -> Result<()> {
-    if args.resume {
-        bail!(
-            "--stage 2 cannot --resume: its replay buffer and reward statistics are not \
-             checkpointed; rerun stage 2 from the stage-1 checkpoint"
-        );
-    }
-    let (config, data, _) = load(args)?;
-    let device = args.device.burn_device()?.autodiff();
-    device.seed(args.seed);
-    let model = from_latest(
-        &args.out,
-        Tvve::new(&config, data.vocabulary.len(), &device),
-        "stage 2",
-    )?;
-    let official = PpoOptions::official(args.steps, args.batch);
-    let options = PpoOptions {
-        lr: args.lr.unwrap_or(official.lr),
-        seed: args.seed,
-        checkpoint_every: args.checkpoint_every,
-        augment: !args.no_augment,
-        ..official
-    };
-    let progress = bar(args.steps);
-    let (_, last) = train_ppo(&args.out, &config, &data, model, &options, |r| {
-        progress.set_position(r.done as u64);
-        progress.set_message(format!(
-            "reward {:.3} (fine gap {:.3}, diversity {:.3}) ppo {:.3}",
-            r.reward, r.raw_means[0], r.raw_means[5], r.loss
-        ));
-    })?;
-    progress.finish();
-    eprintln!("checkpoint: {}", last.display());
-    plot(&args.out)
 }

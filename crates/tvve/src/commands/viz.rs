@@ -13,7 +13,7 @@ use tvve_eval::policy::model::{parse_views, views_name};
 use tvve_eval::report::views::{row_caption, views_figure};
 use tvve_geom::SceneBounds;
 use tvve_model::pipeline::{StepContext, StepOptions};
-use tvve_train::run::{GripperState, TrainedRun};
+use tvve_run::{GripperState, TrainedRun};
 
 #[derive(Debug, Clone, Args)]
 pub struct VizArgs {
@@ -110,7 +110,7 @@ pub fn run(args: &VizArgs) -> Result<()> {
         let (action, trace) = run
             .model
             .act_traced(&run.config, &observation, &options)
-            .map_err(tvve_train::TrainError::from)?;
+            .map_err(tvve_run::RunError::from)?;
         let label = views_name(views);
         if let Some(observer) = &mut observer {
             let context = StepContext {

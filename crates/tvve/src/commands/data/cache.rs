@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::json;
@@ -15,7 +16,36 @@ use tvve_data::{
     discover_episodes, episode_samples, write_cache,
 };
 
-use crate::cli::{CollisionFrameArg, DataCacheArgs};
+#[derive(Debug, Args)]
+pub struct DataCacheArgs {
+    /// Dataset root.
+    pub dir: PathBuf,
+    /// Output cache file (one task: the dataset's only one, or `--task`).
+    #[arg(long, conflicts_with = "out_dir", required_unless_present = "out_dir")]
+    pub out: Option<PathBuf>,
+    /// Write one `<task>.tvvecache` per task into this folder instead.
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// Only this task.
+    #[arg(long)]
+    pub task: Option<String>,
+    /// Which frame's ignore_collisions labels the action into a keyframe.
+    #[arg(long, value_enum, default_value_t = CollisionFrameArg::BeforeKeyframe)]
+    pub collision_frame: CollisionFrameArg,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CollisionFrameArg {
+    /// The frame before the keyframe: the flag of the motion into it (PerAct; RVT issue 91).
+    BeforeKeyframe,
+    /// The keyframe itself (ARP).
+    AtKeyframe,
+    /// The observation frame.
+    AtObservation,
+}
 
 pub fn cache(args: &DataCacheArgs) -> Result<()> {
     let mut by_task: BTreeMap<String, Vec<EpisodeRef>> = BTreeMap::new();

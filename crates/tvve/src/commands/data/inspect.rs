@@ -8,14 +8,26 @@
 //! separate fields `warnings` and `problems`.
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
 
 use anyhow::{Result, bail};
+use clap::Args;
 use serde_json::json;
 use tvve_data::{
     DataError, Episode, ReadWarning, WarningKind, discover_episodes, episode_keyframes,
 };
 
-use crate::cli::DataInspectArgs;
+#[derive(Debug, Args)]
+pub struct DataInspectArgs {
+    /// Dataset root (any folder above the episodes, or an episode folder).
+    pub dir: PathBuf,
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Decode every image (default: the first and last frame of every camera).
+    #[arg(long)]
+    pub deep: bool,
+}
 
 #[derive(Default)]
 struct TaskSummary {

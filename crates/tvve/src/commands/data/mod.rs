@@ -1,69 +1,50 @@
-//! `tvve data ...`: the RLBench-format commands over `tvve-data`.
+//! `tvve data ...`: the RLBench-format commands over `tvve-data`, one file per command with
+//! its arguments.
 
 mod cache;
 mod inspect;
+mod keyframes;
+mod pointcloud;
 mod synth;
 
-use anyhow::{Context, Result};
-use serde_json::json;
-use tvve_data::{Episode, episode_keyframes};
-use tvve_geom::{PlyFormat, write_ply};
+use anyhow::Result;
+use clap::Subcommand;
+use tvve_data::Episode;
 
-use crate::cli::{DataKeyframesArgs, DataPointcloudArgs};
+use cache::DataCacheArgs;
+use inspect::DataInspectArgs;
+use keyframes::DataKeyframesArgs;
+use pointcloud::DataPointcloudArgs;
+use synth::DataSynthArgs;
 
-pub use cache::cache;
-pub use inspect::inspect;
-pub use synth::synth;
-
-/// `tvve data keyframes EPISODE [--json]`.
-pub fn keyframes(args: &DataKeyframesArgs) -> Result<()> {
-    let episode = Episode::open(&args.episode)?;
-    print_warnings(&episode);
-    let keyframes = episode_keyframes(&episode);
-    if args.json {
-        println!(
-            "{}",
-            json!({"keyframes": keyframes, "frames": episode.frames()})
-        );
-    } else {
-        eprintln!(
-            "{} frames, {} keyframes: {keyframes:?}",
-            episode.frames(),
-            keyframes.len()
-        );
-    }
-    Ok(())
+#[derive(Debug, Subcommand)]
+pub enum DataCommand {
+    /// Check a dataset (either RLBench layout) and summarise it per task. Problems are reported
+    /// per episode; the exit status is non-zero if there were any.
+    Inspect(DataInspectArgs),
+    /// The keyframes of one episode (PerAct's keypoint_discovery).
+    Keyframes(DataKeyframesArgs),
+    /// Write one frame's fused world point cloud as a PLY file.
+    Pointcloud(DataPointcloudArgs),
+    /// Decode every episode into training samples once and write a memory-mapped sample cache
+    /// per task; prints the PNG-decode and cache-load times.
+    Cache(DataCacheArgs),
+    /// Write synthetic RLBench-format episodes (a scripted pick-and-place of a box on a table,
+    /// seen by RLBench's four static cameras), for trying the other data commands.
+    Synth(DataSynthArgs),
 }
 
-/// `tvve data pointcloud EPISODE --frame N --out FILE.ply [--cameras ...] [--bounds ...]`.
-pub fn pointcloud(args: &DataPointcloudArgs) -> Result<()> {
-    let episode = Episode::open(&args.episode)?;
-    print_warnings(&episode);
-    if args.frame >= episode.frames() {
-        anyhow::bail!(
-            "--frame {}: the episode has frames 0..{}",
-            args.frame,
-            episode.frames()
-        );
+impl DataCommand {
+    /// Runs the data command.
+    pub fn run(&self) -> Result<()> {
+        match self {
+            DataCommand::Inspect(args) => inspect::inspect(args),
+            DataCommand::Keyframes(args) => keyframes::keyframes(args),
+            DataCommand::Pointcloud(args) => pointcloud::pointcloud(args),
+            DataCommand::Cache(args) => cache::cache(args),
+            DataCommand::Synth(args) => synth::synth(args),
+        }
     }
-    let mut cloud = episode.point_cloud(args.frame, &args.cameras)?;
-    let total = cloud.len();
-    let bounds = match args.bounds.as_str() {
-        "none" => None,
-        spec => Some(crate::view_spec::parse_bounds(spec, &cloud)?),
-    };
-    if let Some(b) = bounds {
-        cloud.crop(&b).context("--bounds")?;
-    }
-    write_ply(&args.out, &cloud, PlyFormat::BinaryLittleEndian)?;
-    eprintln!(
-        "frame {}: {} points ({} before cropping) -> {}",
-        args.frame,
-        cloud.len(),
-        total,
-        args.out.display()
-    );
-    Ok(())
 }
 
 /// The episode's read warnings (optional data missing or malformed), on stderr.

@@ -1,13 +1,30 @@
 //! `tvve data synth --out DIR`: synthetic RLBench-format episodes (PerAct layout) of a scripted
 //! pick-and-place of a box on a table, rendered by the built-in ray-caster.
 
+use std::path::PathBuf;
+
 use anyhow::{Result, bail};
+use clap::Args;
 use tvve_data::synthetic::{pick_and_place, record_episode};
 use tvve_data::write_episode;
 use tvve_geom::SeededRng;
 use tvve_render::scene::{TABLE_TOP_Z, TabletopScene};
 
-use crate::cli::DataSynthArgs;
+#[derive(Debug, Args)]
+pub struct DataSynthArgs {
+    /// Output dataset root (PerAct layout: ROOT/synthetic_pick/all_variations/episodes/episodeN).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Number of episodes.
+    #[arg(long, default_value_t = 2)]
+    pub episodes: usize,
+    /// Seed of box positions and colours.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Camera image size in pixels (RLBench: 128).
+    #[arg(long, default_value_t = 128)]
+    pub size: usize,
+}
 
 /// The task name synthetic episodes are filed under.
 const TASK: &str = "synthetic_pick";

@@ -8,8 +8,8 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::PlotError;
-use crate::checkpoint::write_atomic;
+use crate::PlotError;
+use tvve_run::write_atomic;
 
 /// The drawing area a plot draws on.
 pub type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;

@@ -18,6 +18,14 @@ pub enum PlotError {
         /// What does not fit.
         message: String,
     },
+    /// The records to plot are unreadable (a `metrics.jsonl` line that is not JSON).
+    #[error("data {path}: {message}")]
+    Records {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
     /// `plotters` failed while drawing.
     #[error("drawing {path}: {message}")]
     Draw {

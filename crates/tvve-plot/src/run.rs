@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use super::heatmap::{Table, heatmap};
-use super::lines::{Series, line_panels};
-use crate::TrainError;
+use crate::PlotError;
+use crate::heatmap::{Table, heatmap};
+use crate::lines::{Series, line_panels};
 
 /// The file names [`plot_run`] writes, in its order.
 pub const RUN_PLOTS: [&str; 4] = ["losses.svg", "rewards.svg", "validation.svg", "routing.svg"];
@@ -48,15 +48,18 @@ const VALIDATION: [(&str, &str); 9] = [
 ];
 
 /// Writes the plots of `run` and returns their paths; a plot without data is skipped.
-pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, TrainError> {
+pub fn plot_run(run: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let path = run.join("metrics.jsonl");
-    let text = std::fs::read_to_string(&path).map_err(|e| TrainError::io(&path, e))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| PlotError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
     let records: Vec<Value> = text
         .lines()
         .filter(|l| !l.trim().is_empty())
         .map(serde_json::from_str)
         .collect::<Result<_, _>>()
-        .map_err(|e| TrainError::Data {
+        .map_err(|e| PlotError::Records {
             path: path.display().to_string(),
             message: format!("not JSON lines: {e}"),
         })?;

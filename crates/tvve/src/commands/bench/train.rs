@@ -5,6 +5,7 @@
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use clap::Args;
 use serde_json::json;
 use tvve_data::{TargetAction, TrainingSample};
 use tvve_model::ModelConfig;
@@ -13,8 +14,32 @@ use tvve_render::scene::tabletop_cloud;
 use tvve_train::dataset::Dataset;
 use tvve_train::train::{TrainOptions, train_supervised};
 
-use super::bench_profile;
-use crate::cli::BenchTrainArgs;
+use super::profile;
+use crate::commands::train::MicroBatchesArg;
+
+#[derive(Debug, Args)]
+pub struct BenchTrainArgs {
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Preset or TOML file.
+    #[arg(long, default_value = "small")]
+    pub config: String,
+    /// Steps (the first is a warm-up, not timed).
+    #[arg(long, default_value_t = 6)]
+    pub steps: usize,
+    /// Samples per step.
+    #[arg(long, default_value_t = 8)]
+    pub batch: usize,
+    /// Also report where a step's time goes (data, forward with rendering, backward,
+    /// optimiser), the analytic FLOPs, and a GEMM peak measured in the same run.
+    #[arg(long)]
+    pub profile: bool,
+    #[command(flatten)]
+    pub micro: MicroBatchesArg,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
+}
 
 pub fn run(args: &BenchTrainArgs) -> Result<()> {
     if args.steps < 2 || args.batch == 0 {
@@ -81,9 +106,9 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
     );
     // The profile skips the warm-up step, like the step times.
     let profile = args.profile.then(|| {
-        let gemm = bench_profile::gemm_peak_gflops(&gemm_device, 5);
-        let parts = bench_profile::median_timing(&parts[1..]);
-        let (doc, table) = bench_profile::profile(&config, args.batch, median, parts, gemm);
+        let gemm = profile::gemm_peak_gflops(&gemm_device, 5);
+        let parts = profile::median_timing(&parts[1..]);
+        let (doc, table) = profile::profile(&config, args.batch, median, parts, gemm);
         eprintln!("\n{table}");
         doc
     });

@@ -7,8 +7,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::PlotError;
-use super::svg::{FONT, save_svg, series_colour, short};
+use crate::PlotError;
+use crate::svg::{FONT, save_svg, series_colour, short};
 
 /// One curve: its name (panel caption and legend), the unit of its values (y axis) and its
 /// points `(x, y)` in drawing order.
@@ -105,12 +105,12 @@ fn padded(lo: f64, hi: f64) -> std::ops::Range<f64> {
 }
 
 fn panel(
-    area: &super::svg::Area,
+    area: &crate::svg::Area,
     s: &Series,
     points: &[(f64, f64)],
     x_label: &str,
     colour: RGBColor,
-) -> super::svg::DrawResult {
+) -> crate::svg::DrawResult {
     let (xs, ys): (Vec<f64>, Vec<f64>) = points.iter().copied().unzip();
     let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
     let max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);

@@ -5,6 +5,7 @@
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use clap::Args;
 use nalgebra::Vector3;
 use serde_json::{Value, json};
 use tvve_geom::{Camera, Cube, PointCloud, SceneBounds, SeededRng, Similarity, cube_cameras};
@@ -14,7 +15,21 @@ use tvve_render::{
     FeatureImages, RenderOptions, Renderer, gt_heatmaps, most_likely_point, most_likely_point_dense,
 };
 
-use crate::cli::BenchRenderArgs;
+#[derive(Debug, Args)]
+pub struct BenchRenderArgs {
+    /// Print one JSON document on stdout (human output goes to stderr).
+    #[arg(long)]
+    pub json: bool,
+    /// Timed repetitions per measurement.
+    #[arg(long, default_value_t = 50)]
+    pub repeats: usize,
+    /// View size in pixels.
+    #[arg(long, default_value_t = 224)]
+    pub size: usize,
+    /// Python interpreter for the NumPy peer.
+    #[arg(long, default_value = "python3")]
+    pub python: String,
+}
 
 /// 4 cameras x 128^2, as RLBench's observation.
 const SENSOR_SIZE: usize = 128;

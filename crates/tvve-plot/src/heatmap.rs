@@ -6,8 +6,8 @@ use std::path::Path;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::PlotError;
-use super::svg::{FONT, save_svg};
+use crate::PlotError;
+use crate::svg::{FONT, save_svg};
 
 /// Row and column names and the share of each cell, `values[row][column]` in 0..=1.
 #[derive(Debug, Clone, PartialEq)]

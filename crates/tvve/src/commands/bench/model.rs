@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use burn::module::Module;
+use clap::Args;
 use serde_json::{Value, json};
 use tvve_geom::SceneBounds;
 use tvve_model::pipeline::{Language, Observation, StepOptions, Tvve};
@@ -15,8 +16,22 @@ use tvve_model::text::Vocabulary;
 use tvve_model::{ModelConfig, cost::step_macs};
 use tvve_render::scene::tabletop_cloud;
 
-use crate::cli::BenchModelArgs;
 use crate::compute::ComputeDevice;
+
+#[derive(Debug, Args)]
+pub struct BenchModelArgs {
+    /// Print one JSON document on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Timed steps per preset (`paper` runs at most 3).
+    #[arg(long, default_value_t = 10)]
+    pub repeats: usize,
+    /// Comma-separated presets or TOML files.
+    #[arg(long, default_value = "small,paper")]
+    pub configs: String,
+    #[command(flatten)]
+    pub device: crate::compute::DeviceArg,
+}
 
 /// The budget of the `small` preset on 2 cores (DESIGN.md).
 const SMALL_BUDGET_MS: f64 = 50.0;
