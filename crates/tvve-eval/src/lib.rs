@@ -5,8 +5,8 @@
 //! - [`policy`]: what acts in an episode: a trained run ([`ModelPolicy`], with learned, fixed or
 //!   random stage-2 views), the scripted expert and a random policy (baselines and checks);
 //! - [`observe`]: a simulator frame fused into the world cloud and gripper state the model reads;
-//! - [`spec`]: which episode to play; [`episode`]: one episode, RLBench's rules (at most 25 policy steps, an invalid action ends
-//!   it as a failure);
+//! - [`spec`]: which episode to play; [`episode`]: one episode, RLBench's rules (at most 25
+//!   policy steps, an invalid action ends it as a failure);
 //! - [`evaluate`]: tasks x episodes x repeats from evaluation seeds no training demo uses;
 //! - [`suite`]: the perturbation suites; [`compare`]: average rank over runs;
 //! - [`report`]: Markdown with SVG bar charts (success, perturbation, latency breakdown) and a

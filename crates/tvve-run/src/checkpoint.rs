@@ -2,9 +2,10 @@
 //! optimizer.burnpack, state.json}` plus `RUN/checkpoints/latest` naming the newest.
 //! `model.safetensors` is the portable weights file (names = module paths); `model.burnpack`
 //! holds the same tensors with burn's parameter ids, which the optimizer state is keyed by, so
-//! a resumed run continues with its Adam/LAMB moments instead of silently restarting them. Every file is written to a
-//! temporary name and renamed into place, and `latest` is replaced last, so a crash at any
-//! point leaves the previous checkpoint intact and `latest` pointing at a complete one.
+//! a resumed run continues with its Adam/LAMB moments instead of silently restarting them.
+//! Every file is written to a temporary name and renamed into place ([`crate::atomic`]), and
+//! `latest` is replaced last, so a crash at any point leaves the previous checkpoint intact and
+//! `latest` pointing at a complete one.
 //! With validation, `RUN/checkpoints/stageS-best/` holds the checkpoint with the best held-out
 //! metrics so far (its `validation.json` says which) and `RUN/checkpoints/best` names it.
 

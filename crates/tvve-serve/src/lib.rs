@@ -13,9 +13,9 @@
 //! 3. [`queue::Policy`] runs the step on the model worker (503 when the queue is full, 504 past
 //!    the timeout), and the handler replies with a [`protocol::ActReply`].
 //!
-//! `GET /info` describes the loaded run and the limits ([`info`], [`options`]), `GET /healthz` answers
-//! `{"status": "ok"}`. It does not train, evaluate, or pick a device: the caller passes the
-//! burn `Device`.
+//! `GET /info` describes the loaded run and the limits ([`info`], [`options`]), `GET /healthz`
+//! answers `{"status": "ok"}`. It does not train, evaluate, or pick a device: the caller passes
+//! the burn `Device`.
 //!
 //! ```no_run
 //! use std::net::SocketAddr;

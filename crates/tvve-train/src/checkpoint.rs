@@ -1,7 +1,7 @@
-//! The checkpoint functions of tvve-run with training's error type, for code and
-//! tests that handle [`TrainError`] (the checkpoint fuzz tests match on its variants). The
-//! folder layout, file formats and atomic writes are [`tvve_run::checkpoint`]'s; each error keeps its kind and text through
-//! `From<RunError> for TrainError`.
+//! The checkpoint functions of tvve-run with training's error type, for code and tests that
+//! handle [`TrainError`] (the checkpoint fuzz tests match on its variants). The folder layout,
+//! file formats and atomic writes are [`tvve_run::checkpoint`]'s; each error keeps its kind and
+//! text through `From<RunError> for TrainError`.
 
 use std::path::{Path, PathBuf};
 

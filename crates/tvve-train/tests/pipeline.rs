@@ -198,3 +198,79 @@ fn refuses_no_stage_and_a_resumed_stage_2() {
     assert!(e.to_string().contains("stage 2 needs a checkpoint"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Stages 1 -> 2 -> 3 called one by one, as a caller of the stage functions writes them: a
+/// model seeded afresh per stage, stages 2 and 3 loading the latest checkpoint.
+fn stages_by_hand(data_dir: &Path, run: &Path) -> Vec<f32> {
+    use std::sync::Arc;
+    use tvve_model::ModelConfig;
+    use tvve_model::pipeline::Tvve;
+    use tvve_train::dataset::Dataset;
+    use tvve_train::ppo::{PpoOptions, train_ppo};
+    use tvve_train::train::{TrainOptions, Validation, train_supervised};
+    use tvve_train::validation::subset;
+
+    let config = ModelConfig::tiny();
+    let (data, val) = Dataset::load_split(data_dir, 0.2).unwrap();
+    tvve_run::folder::write_run_files(run, &config, &data.vocabulary, &data.tasks).unwrap();
+    let fresh = || {
+        let device = Device::flex().autodiff();
+        device.seed(3);
+        Tvve::new(&config, data.vocabulary.len(), &device)
+    };
+    let latest = |model: Tvve| {
+        let dir = checkpoint::latest(run).unwrap().unwrap();
+        checkpoint::load_weights(model, &dir).unwrap()
+    };
+    let supervised = |options: TrainOptions, model: Tvve| {
+        let options = TrainOptions {
+            seed: 3,
+            checkpoint_every: 2,
+            micro_batches: 1,
+            validation: Some(Validation {
+                samples: Arc::new(subset(&val, 4)),
+                every: 1,
+            }),
+            ..options
+        };
+        train_supervised(run, &config, &data, model, &options, false, |_| {}).unwrap();
+    };
+    supervised(TrainOptions::stage1(2, 2), fresh());
+    let ppo = PpoOptions {
+        seed: 3,
+        checkpoint_every: 1,
+        ..PpoOptions::official(1, 2)
+    };
+    train_ppo(run, &config, &data, latest(fresh()), &ppo, |_| {}).unwrap();
+    supervised(TrainOptions::stage3(2, 2), latest(fresh()));
+    let dir = checkpoint::latest(run).unwrap().unwrap();
+    checkpoint::parameter_values(&checkpoint::load_weights(fresh(), &dir).unwrap())
+}
+
+#[test]
+fn the_pipeline_trains_exactly_as_the_stages_called_one_by_one() {
+    let dir = scratch("exact");
+    let data = dir.join("data");
+    synthetic_episodes(&data, 5);
+    let stages = vec![
+        plan(TrainStage::FixedViews, 2),
+        plan(TrainStage::ViewPolicy, 1),
+        plan(TrainStage::FineTune, 2),
+    ];
+    let run = dir.join("pipeline");
+    let mut request = request(&data, &run, stages);
+    request.stages[1].checkpoint_every = 1;
+    run_training(&request, &mut |_| {}).unwrap();
+    let latest = checkpoint::latest(&run).unwrap().unwrap();
+    let device = Device::flex();
+    let (config, vocabulary, _) = tvve_run::folder::read_run_files(&run).unwrap();
+    let model = tvve_model::pipeline::Tvve::new(&config, vocabulary.len(), &device);
+    let pipeline = checkpoint::parameter_values(&checkpoint::load_weights(model, &latest).unwrap());
+    let by_hand = stages_by_hand(&data, &dir.join("by-hand"));
+    assert_eq!(pipeline.len(), by_hand.len());
+    assert!(
+        pipeline == by_hand,
+        "the pipeline's weights differ from the stages' own"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
