@@ -28,7 +28,6 @@ pub mod pointcloud;
 mod pose;
 mod rng;
 pub mod rotation;
-mod simd;
 
 pub use augment::{Se3Augmentation, Se3Perturbation};
 pub use bounds::SceneBounds;

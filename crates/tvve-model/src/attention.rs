@@ -1,7 +1,7 @@
 //! Multi-head attention: burn-nn's `MultiHeadAttention` (same parameters, initialisation, draw
 //! order and masking with -1e4, dropout off), with the scaled dot-product part as the one fused
 //! op of [`crate::fused::attention`], so that neither training nor inference splits the heads
-//! into copies or writes the scores more than once (issue 15). Records keep the field names
+//! into copies or writes the scores more than once. Records keep the field names
 //! `query`, `key`, `value`, `output`, so checkpoints of either load into it.
 
 use burn::module::Module;
@@ -76,7 +76,7 @@ mod tests {
     use burn::tensor::{Device, Distribution, Tensor};
 
     use super::Attention;
-    use crate::layers::to_vec;
+    use crate::fused::to_vec;
 
     /// With burn-nn's weights it computes burn-nn's attention, masks included.
     #[test]

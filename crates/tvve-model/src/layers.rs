@@ -70,19 +70,7 @@ pub fn tensor_2d(values: Vec<f32>, rows: usize, cols: usize, device: &Device) ->
     Tensor::from_data(burn::tensor::TensorData::new(values, [rows, cols]), device)
 }
 
-/// Host copy of a float tensor (row-major).
-pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.try_into_vec_as::<f32>()
-        .expect("float tensor data converts to f32")
-}
-
-/// A boolean tensor of `shape` that is false everywhere (no padding).
-pub fn all_false<const D: usize>(shape: [usize; D], device: &Device) -> Tensor<D, Bool> {
-    Tensor::from_data(
-        burn::tensor::TensorData::new(vec![false; shape.iter().product()], shape),
-        device,
-    )
-}
+pub use tvve_kernels::{all_false, to_vec};
 
 /// An integer tensor of `shape` from host values.
 pub fn int_tensor<const D: usize>(

@@ -15,13 +15,16 @@
 //!
 //! Everything runs on any burn [`Device`](burn::tensor::Device); the default is the pure-Rust
 //! `flex` CPU backend. Modules are created on an autodiff device to train and on a plain one to
-//! run.
+//! run. The hand-written CPU kernels of the ops a step spends its time in are the `tvve-kernels`
+//! crate ([`fused`]), so this crate holds no `unsafe` code.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 pub mod attention;
 mod config;
 pub mod cost;
 mod error;
-pub mod fused;
 pub mod head;
 pub mod layers;
 pub mod losses;
@@ -35,3 +38,6 @@ pub use config::{
     HeadConfig, HeadKind, ModelConfig, MoeConfig, MvepConfig, TextConfig, TextEncoderKind,
 };
 pub use error::ModelError;
+/// The fused ops (attention, linear, conv, softmax, layer norm, GELU, tanh) the modules are
+/// built from, and the compute pool a step runs on.
+pub use tvve_kernels as fused;

@@ -70,8 +70,8 @@ fn shrink_and_find_farthest(
     dist: &mut [f32],
 ) -> usize {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked just above.
+    if tvve_simd::SimdLevel::active() >= tvve_simd::SimdLevel::Avx2 {
+        // SAFETY: the active level is at most the CPU's, so the CPU supports AVX2.
         return unsafe { shrink_avx2(xs, ys, zs, c, dist) };
     }
     shrink_tail(xs, ys, zs, c, dist, 0, (f32::NEG_INFINITY, 0))

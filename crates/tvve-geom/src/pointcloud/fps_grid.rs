@@ -156,8 +156,8 @@ fn larger(a: f32, b: f32) -> f32 {
 /// lane by lane; a property test holds both to the linear pass).
 fn shrink_blocks(b: &mut Blocks, c: [f32; 3]) -> u32 {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, checked just above.
+    if tvve_simd::SimdLevel::active() >= tvve_simd::SimdLevel::Avx2 {
+        // SAFETY: the active level is at most the CPU's, so the CPU supports AVX2.
         return unsafe { avx2::shrink_blocks(b, c) };
     }
     shrink_blocks_portable(b, c)

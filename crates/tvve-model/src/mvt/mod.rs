@@ -86,7 +86,7 @@ impl Mvt {
         };
         Mvt {
             patchify: Conv2dConfig::new(
-                [crate::pipeline::INPUT_CHANNELS, pc],
+                [tvve_render::FEATURE_CHANNELS, pc],
                 [config.patch_size; 2],
             )
             .with_stride([config.patch_size; 2])

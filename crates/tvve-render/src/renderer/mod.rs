@@ -114,41 +114,18 @@ impl Renderer {
     }
 }
 
-/// Defines `$name`, which runs `$body` compiled for AVX2 when the CPU has it and portably
-/// otherwise, and `$portable`, the portable path alone (for the test that the two agree). One
-/// portable binary thus uses the wide vector unit where it exists; callees of `$body` must be
-/// `#[inline(always)]` to inherit it. Both paths give bit-identical results: Rust never contracts
-/// `a * b + c` into an FMA by itself.
-macro_rules! simd_dispatched {
-    ($(#[$meta:meta])* fn $name:ident / $portable:ident ($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
-        $(#[$meta])*
-        fn $name($($arg: $ty),*) {
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx2")]
-            fn on_avx2($($arg: $ty),*) {
-                $portable($($arg),*)
-            }
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2, checked just above.
-                return unsafe { on_avx2($($arg),*) };
-            }
-            $portable($($arg),*)
-        }
-
-        #[inline(always)]
-        fn $portable($($arg: $ty),*) $body
-    };
-}
-
-simd_dispatched! {
+// The two per-view passes are compiled at every SIMD level and run at `tvve_simd`'s active one
+// (AVX2 where the CPU has it, unless `TVVE_SIMD=portable`); `*_portable` is the portable path
+// alone, for the test that both give the same images. Callees are `#[inline(always)]` so that
+// they inherit the level's features.
+tvve_simd::simd_dispatched! {
     /// Copies the cloud into [`PackedPoints`] with RVT-2's coordinate scale.
     fn pack_points / pack_points_portable(points: &mut PackedPoints, cloud: &PointCloud<Cube>) {
         points.fill(cloud, coordinate_scale(cloud.xyz()));
     }
 }
 
-simd_dispatched! {
+tvve_simd::simd_dispatched! {
     /// Raster, splat and features of one view.
     fn render_view / render_view_portable(
         cloud: &PointCloud<Cube>,

@@ -259,6 +259,7 @@ impl Bert {
         })
     }
 
+    /// The configuration the weights were loaded with (sizes, position limit).
     pub fn config(&self) -> &BertConfig {
         &self.config
     }

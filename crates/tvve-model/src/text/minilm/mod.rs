@@ -48,44 +48,73 @@ pub enum MiniLmError {
     /// A file could not be read (missing, unreadable).
     #[error("cannot read {}: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the system reported.
         source: std::io::Error,
     },
     /// `tokenizer.json`, `config.json` or a safetensors header is not the JSON expected.
     #[error("bad JSON in {}: {source}", path.display())]
     Json {
+        /// The file.
         path: PathBuf,
+        /// Where and why parsing stopped.
         source: serde_json::Error,
     },
     /// A JSON file parses but a field has a value this encoder cannot use.
     #[error("{}: field `{field}` {reason}", path.display())]
     Field {
+        /// The file.
         path: PathBuf,
+        /// The field's name.
         field: String,
+        /// What is wrong with its value.
         reason: String,
     },
     /// The tokenizer refused its settings or an input.
     #[error("tokenizer {}: {reason}", path.display())]
-    Tokenizer { path: PathBuf, reason: String },
+    Tokenizer {
+        /// The tokenizer file.
+        path: PathBuf,
+        /// The tokenizer's message.
+        reason: String,
+    },
     /// The weight file is truncated or inconsistent.
     #[error("bad safetensors file {}: {reason}", path.display())]
-    SafeTensors { path: PathBuf, reason: String },
+    SafeTensors {
+        /// The weight file.
+        path: PathBuf,
+        /// What is inconsistent.
+        reason: String,
+    },
     /// A weight the encoder needs is not in the file.
     #[error("missing tensor `{name}` in {}", path.display())]
-    MissingTensor { path: PathBuf, name: String },
+    MissingTensor {
+        /// The weight file.
+        path: PathBuf,
+        /// The tensor's name.
+        name: String,
+    },
     /// A weight has the wrong shape for the sizes read from the file.
     #[error("tensor `{name}` in {} has shape {found:?}, expected {expected:?}", path.display())]
     TensorShape {
+        /// The weight file.
         path: PathBuf,
+        /// The tensor's name.
         name: String,
+        /// Its shape in the file.
         found: Vec<usize>,
+        /// The shape the encoder needs.
         expected: Vec<usize>,
     },
     /// The tokenizer and the weights come from different models.
     #[error("tokenizer {} has token id {id}, beyond the {vocab_size} rows of the word embeddings", path.display())]
     VocabMismatch {
+        /// The tokenizer file.
         path: PathBuf,
+        /// The token id without an embedding row.
         id: u32,
+        /// Rows of the word embeddings.
         vocab_size: usize,
     },
     /// Token ids given to [`MiniLm::forward_ids`] out of range or too many.

@@ -1,4 +1,4 @@
-//! What the fused CPU kernels share: run-time AVX2 dispatch (`tvve_geom`'s) and reductions
+//! What the fused CPU kernels share: run-time SIMD dispatch (`tvve_simd`'s) and reductions
 //! written with independent accumulators so that they vectorise.
 
 use std::mem::MaybeUninit;
@@ -118,4 +118,4 @@ pub fn par_map2(
     unsafe { filled(out, a.len()) }
 }
 
-pub(crate) use tvve_geom::avx2_fma_dispatched as dispatched;
+pub(crate) use tvve_simd::simd_dispatched as dispatched;

@@ -12,11 +12,13 @@
 //! `dx` (col2im); the per-image shares are summed in image order, so results do not depend on
 //! the number of threads. A 1x1 convolution reads the input as its own patch matrix.
 
+mod patches;
+
 use rayon::prelude::*;
 
 use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
-use super::patches::{col2im, im2col};
 use super::simd::add_into;
+use patches::{col2im, im2col};
 
 /// Multiply-adds a forward task aims at (as the linear kernel's row blocks).
 const BLOCK_MACS: usize = 1 << 22;
@@ -238,7 +240,7 @@ mod tests {
     use super::super::assert_close as close;
     use super::super::decomposed::decomposed_conv2d_backward;
     use super::super::{FusedOps, conv_options, conv2d};
-    use crate::layers::to_vec;
+    use crate::to_vec;
 
     fn layer(c: [usize; 2], k: usize, stride: usize, pad: usize, device: &Device) -> Conv2d {
         Conv2dConfig::new(c, [k, k])

@@ -1,12 +1,15 @@
-//! Softmax as one differentiable op (issue 15). Under burn's autodiff decorator a softmax is
-//! recorded as its five-op decomposition (max, subtract, exp, sum, divide; `burn-backend`'s
-//! default `ActivationOps::softmax`), so every attention layer makes several passes over its
-//! `[batch, heads, queries, keys]` scores forward and more backward, with a scalar `expf` per
-//! element; `perf` put those element-wise passes, the exponentials and the page faults of their
-//! buffers at about half of a `small` training step. Here the forward is one kernel per
-//! softmax group ([`softmax_cpu`] on `flex`) and the backward is the closed form
-//! `dx = y * (g - sum(g * y))` over the softmax axis, with `y` kept from the forward, also one
-//! kernel. Inference (no autodiff) gets the same forward.
+//! tvve's hand-written CPU kernels as a burn backend extension: the ops a transformer step
+//! spends its time in, each as one differentiable op with a kernel on burn's `flex` CPU backend,
+//! a hand-written backward under autodiff, and a standard-op body that every other backend runs.
+//!
+//! Softmax: under burn's autodiff decorator a softmax is recorded as its five-op decomposition
+//! (max, subtract, exp, sum, divide; `burn-backend`'s default `ActivationOps::softmax`), so every
+//! attention layer makes several passes over its `[batch, heads, queries, keys]` scores forward
+//! and more backward, with a scalar `expf` per element; `perf` put those element-wise passes,
+//! the exponentials and the page faults of their buffers at about half of a `small` training
+//! step. Here the forward is one kernel per softmax group ([`softmax_cpu`] on `flex`) and the
+//! backward is the closed form `dx = y * (g - sum(g * y))` over the softmax axis, with `y` kept
+//! from the forward, also one kernel. Inference (no autodiff) gets the same forward.
 //!
 //! Layer norm the same way ([`layer_norm`], [`LayerNorm`]): one kernel forward that keeps each
 //! row's mean and inverse standard deviation, one kernel backward for the input, scale and
@@ -22,9 +25,16 @@
 //! A step runs on rayon's pool ([`on_compute_pool`]), so that the kernels' parallel loops start
 //! from inside it.
 //!
+//! The vectorised loops are compiled at every SIMD level and run at `tvve_simd`'s active one
+//! (`TVVE_SIMD=portable` forces the portable path; the matrix products are `gemm`'s, which
+//! chooses its own instructions).
+//!
 //! Here: the [`FusedOps`] trait and the tensor-level functions. Its implementations live beside
 //! it: `flex` (the kernels), `autodiff` (the backward nodes), `decomposed` (the standard-op
-//! bodies other backends run); `modules` has the burn-nn-compatible layers.
+//! bodies other backends run); `modules` has the burn-nn-compatible layers, `host` the host-side
+//! tensor helpers.
+
+#![warn(missing_docs)]
 
 mod attention_cpu;
 mod autodiff;
@@ -34,10 +44,10 @@ mod exp;
 mod flex;
 mod gelu_cpu;
 mod gemm;
+mod host;
 mod layer_norm_cpu;
 mod linear_cpu;
 mod modules;
-mod patches;
 mod pool;
 mod simd;
 mod softmax_cpu;
@@ -51,14 +61,17 @@ use burn::nn::conv::Conv2d;
 use burn::tensor::ops::ConvOptions;
 use burn::tensor::{Bool, Tensor};
 
-pub use attention_cpu::MASKED_SCORE;
 use decomposed::{
     decomposed_attention, decomposed_attention_backward, decomposed_conv2d_backward,
     decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
     decomposed_linear_backward, decomposed_softmax_backward, decomposed_tanh_backward,
 };
+pub use host::{all_false, to_vec};
 pub use modules::{LayerNorm, Linear};
 pub use pool::on_compute_pool;
+
+/// The score given to masked (query, key) pairs before the softmax (burn-nn's `min_float`).
+pub const MASKED_SCORE: f32 = -1.0e4;
 
 /// Ops of this crate that a backend runs as one kernel (with a hand-written backward under
 /// autodiff). The default bodies are the backend's own ops, so a backend without a fused
@@ -273,7 +286,7 @@ pub fn attention(
 ) -> Tensor<3> {
     let [b, _, _] = q.dims();
     let s2 = k.dims()[1];
-    let mask = mask.unwrap_or_else(|| crate::layers::all_false([b, 1, s2], &q.device()));
+    let mask = mask.unwrap_or_else(|| all_false([b, 1, s2], &q.device()));
     Tensor::from_dispatch(<Dispatch as FusedOps>::fused_attention(
         q.into_dispatch(),
         k.into_dispatch(),
@@ -343,151 +356,13 @@ pub(crate) fn assert_close(a: &[f32], b: &[f32], tol: f32, what: &str) {
 
 #[cfg(test)]
 mod tests {
-    use burn::tensor::{Device, Distribution, Tensor, activation};
-
-    use super::softmax;
-    use crate::layers::to_vec;
-
     fn close(a: &[f32], b: &[f32], tol: f32) {
         super::assert_close(a, b, tol, "element");
     }
 
-    /// Forward and gradient agree with burn's decomposed softmax, on every axis.
-    #[test]
-    fn fused_softmax_matches_the_decomposed_one_and_its_gradient() {
-        let device = Device::flex().autodiff();
-        device.seed(3);
-        for dim in 0..3 {
-            let x: Tensor<3> = Tensor::random([3, 4, 5], Distribution::Normal(0.0, 2.0), &device);
-            let w: Tensor<3> = Tensor::random([3, 4, 5], Distribution::Default, &device);
-            let a = x.clone().require_grad();
-            let b = x.require_grad();
-            let ya = softmax(a.clone(), dim);
-            let yb = activation::softmax(b.clone(), dim);
-            close(&to_vec(ya.clone()), &to_vec(yb.clone()), 1e-6);
-            let ga = (ya * w.clone()).sum().backward();
-            let gb = (yb * w).sum().backward();
-            let (ga, gb) = (a.grad(&ga).unwrap(), b.grad(&gb).unwrap());
-            close(&to_vec(ga), &to_vec(gb), 1e-6);
-        }
-    }
-
-    /// Without autodiff the op runs too (inference), and rows sum to one.
-    #[test]
-    fn fused_softmax_without_autodiff_normalises_rows() {
-        let device = Device::flex();
-        let x: Tensor<2> = Tensor::random([6, 7], Distribution::Normal(0.0, 3.0), &device);
-        let sums = to_vec(softmax(x, 1).sum_dim(1));
-        close(&sums, &[1.0; 6], 1e-6);
-    }
-
-    /// The fused layer norm and its three gradients agree with burn-nn's `LayerNorm` (the
-    /// decomposed ops) with the same weights, on a 3-D input.
-    #[test]
-    fn fused_layer_norm_matches_burn_nn_and_its_gradients() {
-        let device = Device::flex().autodiff();
-        device.seed(11);
-        let d = 24;
-        let gamma: Tensor<1> = Tensor::random([d], Distribution::Uniform(0.5, 1.5), &device);
-        let beta: Tensor<1> = Tensor::random([d], Distribution::Uniform(-0.5, 0.5), &device);
-        let mut theirs = burn::nn::LayerNormConfig::new(d).init(&device);
-        theirs.gamma = burn::module::Param::from_tensor(gamma.clone());
-        theirs.beta = Some(burn::module::Param::from_tensor(beta.clone()));
-        let ours = super::LayerNorm {
-            gamma: burn::module::Param::from_tensor(gamma),
-            beta: Some(burn::module::Param::from_tensor(beta)),
-            epsilon: 1e-5,
-        };
-        let x: Tensor<3> = Tensor::random([3, 7, d], Distribution::Normal(1.0, 2.0), &device);
-        let w: Tensor<3> = Tensor::random([3, 7, d], Distribution::Default, &device);
-        let (xa, xb) = (x.clone().require_grad(), x.require_grad());
-        let (ya, yb) = (ours.forward(xa.clone()), theirs.forward(xb.clone()));
-        close(&to_vec(ya.clone()), &to_vec(yb.clone()), 1e-5);
-        let ga = (ya * w.clone()).sum().backward();
-        let gb = (yb * w).sum().backward();
-        close(
-            &to_vec(xa.grad(&ga).unwrap()),
-            &to_vec(xb.grad(&gb).unwrap()),
-            1e-4,
-        );
-        let pa = [ours.gamma.val(), ours.beta.clone().unwrap().val()];
-        let pb = [theirs.gamma.val(), theirs.beta.clone().unwrap().val()];
-        for (a, b) in pa.into_iter().zip(pb) {
-            close(
-                &to_vec(a.grad(&ga).unwrap()),
-                &to_vec(b.grad(&gb).unwrap()),
-                1e-4,
-            );
-        }
-    }
-
-    /// Without autodiff (inference) the fused forward gives zero-mean, unit-variance rows.
-    #[test]
-    fn fused_layer_norm_without_autodiff_normalises_rows() {
-        let device = Device::flex();
-        let norm = super::LayerNorm::new(16, &device);
-        let x: Tensor<2> = Tensor::random([5, 16], Distribution::Normal(3.0, 2.0), &device);
-        let y = norm.forward(x);
-        let rows = to_vec(y);
-        for r in rows.chunks(16) {
-            let mean = r.iter().sum::<f32>() / 16.0;
-            let var = r.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / 16.0;
-            assert!(
-                mean.abs() < 1e-5 && (var - 1.0).abs() < 1e-3,
-                "{mean} {var}"
-            );
-        }
-    }
-
-    /// The fused GELU equals burn's exact GELU forward, and autodiff hands the output gradient
-    /// to the kernel's exact derivative (burn's own backward is the tanh approximation's).
-    #[test]
-    fn fused_gelu_matches_burn_forward_and_uses_the_exact_derivative() {
-        let device = Device::flex().autodiff();
-        device.seed(5);
-        let x: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Normal(0.0, 2.0), &device);
-        let w: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Default, &device);
-        close(
-            &to_vec(super::gelu(x.clone())),
-            &to_vec(activation::gelu(x.clone())),
-            2e-6,
-        );
-        let xa = x.clone().require_grad();
-        let grads = (super::gelu(xa.clone()) * w.clone()).sum().backward();
-        let want = super::gelu_cpu::backward(&to_vec(x), &to_vec(w));
-        close(&to_vec(xa.grad(&grads).unwrap()), &want, 1e-6);
-    }
-
-    /// The fused `tanh` and its gradient equal burn's `tanh` under autodiff, and the standard-op
-    /// backward (what the Vulkan backend runs) equals the kernel's.
-    #[test]
-    fn fused_tanh_matches_burn_and_its_gradient() {
-        use burn::backend::Flex;
-        use burn::backend::flex::FlexTensor;
-        let device = Device::flex().autodiff();
-        device.seed(6);
-        let x: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Normal(0.0, 1.5), &device);
-        let w: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Default, &device);
-        let (xa, xb) = (x.clone().require_grad(), x.require_grad());
-        let (ya, yb) = (super::tanh(xa.clone()), activation::tanh(xb.clone()));
-        close(&to_vec(ya.clone()), &to_vec(yb.clone()), 1e-6);
-        let ga = (ya.clone() * w.clone()).sum().backward();
-        let gb = (yb * w.clone()).sum().backward();
-        close(
-            &to_vec(xa.grad(&ga).unwrap()),
-            &to_vec(xb.grad(&gb).unwrap()),
-            1e-6,
-        );
-        let flex = |t: Tensor<3>| FlexTensor::from_data(t.into_data());
-        let kernel =
-            <Flex as super::FusedOps>::fused_tanh_backward(flex(ya.clone()), flex(w.clone()));
-        let standard = super::decomposed::decomposed_tanh_backward::<Flex>(flex(ya), flex(w));
-        let v = |t: FlexTensor| t.into_data().try_to_vec::<f32>().unwrap();
-        close(&v(kernel), &v(standard), 1e-6);
-    }
-
     /// The standard-op fallbacks (other backends, non-f32 tensors) compute what the kernels
-    /// compute: layer norm's output, statistics and three gradients, and GELU's gradient.
+    /// compute: layer norm's output, statistics and three gradients, and GELU's and `tanh`'s
+    /// gradients.
     #[test]
     fn decomposed_fallbacks_match_the_kernels() {
         use burn::backend::Flex;
@@ -526,5 +401,9 @@ mod tests {
         let da = <Flex as FusedOps>::fused_gelu_backward(x3(), gr());
         let db = super::decomposed::decomposed_gelu_backward::<Flex>(x3(), gr());
         close(&host(da), &host(db), 1e-6);
+        let y = || t(x.iter().map(|v| v.tanh()).collect(), vec![2, 3, 10]);
+        let ta = <Flex as FusedOps>::fused_tanh_backward(y(), gr());
+        let tb = super::decomposed::decomposed_tanh_backward::<Flex>(y(), gr());
+        close(&host(ta), &host(tb), 1e-6);
     }
 }

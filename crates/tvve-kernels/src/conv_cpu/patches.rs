@@ -1,5 +1,6 @@
 //! The patch matrix of a convolution (`im2col`) and its transpose's scatter (`col2im`), for
-//! [`super::conv_cpu`]. The general form walks one (patch row, output row) segment at a time.
+//! the convolution kernel ([`super`]). The general form walks one (patch row, output row)
+//! segment at a time.
 //! The MVT's convex upsampler runs 3x3 "same" convolutions (stride 1, output the input's size)
 //! on 14 x 14 maps, so its segments are 12-14 values long and their bookkeeping cost more than
 //! the copies: `perf` put `im2col` and `col2im` at ~3.5 % of a `small` training step. Stride 1
@@ -8,8 +9,8 @@
 //! `col2im` adds whole row slices. Both move the same values, and `col2im` adds them in the
 //! same order, as the general form: the results are bit for bit the same (tests below).
 
-use super::conv_cpu::ConvDims;
-use super::gemm::{filled, uninit};
+use super::ConvDims;
+use crate::gemm::{filled, uninit};
 
 /// Patch matrix columns `p0..p1` of one image `x: [c_in, h, w]`, row-major `[patch, p1 - p0]`.
 pub(super) fn im2col(d: &ConvDims, x: &[f32], pixels: (usize, usize)) -> Vec<f32> {

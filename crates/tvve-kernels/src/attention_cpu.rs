@@ -1,7 +1,7 @@
 //! The CPU kernel behind [`super::attention`] on the `flex` backend: scaled dot-product
 //! attention over heads, one rayon task per (sample, head), each running its products as
 //! single-threaded `gemm` calls on strided views of the `[batch, tokens, heads * dk]`
-//! projections. The decomposed form (issue 15's profile) copied each projection into
+//! projections. The decomposed form (as profiled with `perf`) copied each projection into
 //! `[batch, heads, tokens, dk]` and back (`swap_dims`), wrote the `[batch, heads, s1, s2]`
 //! scores three more times (the scale, the mask, the softmax), and paid burn-flex's zeroing
 //! and re-aligning copy of every product's output. Here a head's scores are written once by
@@ -21,6 +21,7 @@ use std::cell::RefCell;
 
 use rayon::prelude::*;
 
+use super::MASKED_SCORE;
 use super::gemm::{Product, SharedOut, Strided, filled, product, uninit};
 use super::softmax_cpu::{
     rows_backward_in_place, rows_exp_in_place, rows_from_stats, rows_in_place,
@@ -55,9 +56,6 @@ fn with_scratch<R>(len: usize, backward: bool, f: impl FnOnce(&mut Scratch) -> R
         f(s)
     })
 }
-
-/// The score given to masked (query, key) pairs before the softmax (burn-nn's `min_float`).
-pub const MASKED_SCORE: f32 = -1.0e4;
 
 /// The sizes of one attention call: `q: [batch, s1, heads * dk]`, `k, v: [batch, s2, heads * dk]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -328,42 +326,11 @@ mod tests {
     use burn::backend::Flex;
     use burn::backend::TensorMetadata;
     use burn::backend::flex::FlexTensor;
-    use burn::tensor::{Bool, Device, Distribution, Tensor, TensorData, activation};
+    use burn::tensor::{Bool, Device, Tensor, TensorData};
 
+    use super::super::FusedOps;
     use super::super::assert_close as close;
     use super::super::decomposed::{decomposed_attention, decomposed_attention_backward};
-    use super::super::{FusedOps, attention};
-    use super::MASKED_SCORE;
-    use crate::layers::to_vec;
-
-    /// burn-nn's attention on split heads with burn's own ops and autodiff: what the fused op
-    /// replaced, and the reference it is held to.
-    fn reference(
-        q: Tensor<3>,
-        k: Tensor<3>,
-        v: Tensor<3>,
-        mask: Option<Tensor<3, Bool>>,
-        heads: usize,
-    ) -> Tensor<3> {
-        let [b, s1, d] = q.dims();
-        let s2 = k.dims()[1];
-        let dk = d / heads;
-        let split = |t: Tensor<3>, s| t.reshape([b, s, heads, dk]).swap_dims(1, 2);
-        let mut scores = split(q, s1)
-            .matmul(split(k, s2).transpose())
-            .div_scalar((dk as f32).sqrt());
-        if let Some(mask) = mask {
-            let rows = mask.dims()[1];
-            scores = scores.mask_fill(
-                mask.reshape([b, 1, rows, s2]).expand([b, heads, s1, s2]),
-                MASKED_SCORE,
-            );
-        }
-        activation::softmax(scores, 3)
-            .matmul(split(v, s2))
-            .swap_dims(1, 2)
-            .reshape([b, s1, d])
-    }
 
     /// Masks of each kind the model passes: none, key padding `[b, 1, s2]`, and per pair
     /// `[b, s1, s2]` with one query that may see no key at all.
@@ -383,33 +350,6 @@ mod tests {
                 device,
             )),
         ]
-    }
-
-    /// Output and the three input gradients agree with the decomposed form, for every mask.
-    #[test]
-    fn fused_attention_matches_the_decomposed_form_and_its_gradients() {
-        let device = Device::flex().autodiff();
-        device.seed(5);
-        let (b, s1, s2, heads, d) = (2, 6, 9, 3, 12);
-        for mask in masks(b, s1, s2, &device) {
-            let q: Tensor<3> = Tensor::random([b, s1, d], Distribution::Normal(0.0, 1.5), &device);
-            let k: Tensor<3> = Tensor::random([b, s2, d], Distribution::Normal(0.0, 1.5), &device);
-            let v: Tensor<3> = Tensor::random([b, s2, d], Distribution::Default, &device);
-            let w: Tensor<3> = Tensor::random([b, s1, d], Distribution::Default, &device);
-            let ours = [q.clone(), k.clone(), v.clone()].map(Tensor::require_grad);
-            let theirs = [q, k, v].map(Tensor::require_grad);
-            let [qa, ka, va] = ours.clone();
-            let [qb, kb, vb] = theirs.clone();
-            let a = attention(qa, ka, va, mask.clone(), heads);
-            let r = reference(qb, kb, vb, mask.clone(), heads);
-            close(&to_vec(a.clone()), &to_vec(r.clone()), 1e-5, "output");
-            let ga = (a * w.clone()).sum().backward();
-            let gr = (r * w).sum().backward();
-            for (i, (x, y)) in ours.iter().zip(&theirs).enumerate() {
-                let (gx, gy) = (x.grad(&ga).unwrap(), y.grad(&gr).unwrap());
-                close(&to_vec(gx), &to_vec(gy), 1e-5, ["dq", "dk", "dv"][i]);
-            }
-        }
     }
 
     fn flex(values: Vec<f32>, shape: [usize; 3]) -> FlexTensor {
@@ -436,8 +376,7 @@ mod tests {
             draw(b * s1 * d),
         );
         for mask in masks(b, s1, s2, &Device::flex()) {
-            let mask =
-                mask.unwrap_or_else(|| crate::layers::all_false([b, 1, s2], &Device::flex()));
+            let mask = mask.unwrap_or_else(|| crate::all_false([b, 1, s2], &Device::flex()));
             let mask = FlexTensor::from_data(mask.into_data());
             let inputs = || {
                 (

@@ -204,7 +204,7 @@ mod tests {
     use super::super::assert_close as close;
     use super::super::decomposed::decomposed_linear_backward;
     use super::super::{FusedOps, Linear};
-    use crate::layers::to_vec;
+    use crate::to_vec;
 
     /// Output and the input, weight and bias gradients agree with burn-nn's `Linear` on 2-D
     /// and 3-D inputs, small and above the threading threshold.
