@@ -10,10 +10,10 @@
 //! code projects the tool's motion onto the joint.
 //!
 //! Parts pass through the fixed furniture they are mounted in (a drawer inside its cabinet, a
-//! handle on the tap body) and through each other (the drawers of a chest, 1 mm apart, and the
-//! boards welded to one drawer): their colliders are in [`PART`] and collide neither with
-//! [`FURNITURE`] (fixed objects, the table and the floor) nor with other parts; their joints
-//! keep them in place. They collide with the arm and with loose objects.
+//! handle on the tap body) and through each other (the drawers of a chest, 1 mm apart): their
+//! colliders, the boards of a drawer's box included ([`World::add_part`]), are in [`PART`] and
+//! collide neither with [`FURNITURE`] (fixed objects, the table and the floor) nor with other
+//! parts; their joints keep them in place. They collide with the arm and with loose objects.
 
 use rapier3d::prelude::{
     GenericJoint, Group, ImpulseJointHandle, InteractionGroups, InteractionTestMode,
@@ -142,25 +142,13 @@ pub(crate) fn grip(world: &mut World, i: usize, point: nalgebra::Vector3<f64>) -
 
 /// Lets go of a grip: the joint and the grip body go. The hand lets go at rest (the environment
 /// holds the part one control step after the motion), and the part rests with it: whatever speed
-/// it or the boards welded to it still carry is dropped, so that nothing drags it on.
+/// it still carries is dropped, so that nothing drags it on.
 pub(crate) fn let_go(world: &mut World, grip: Grip, part: usize) {
     world.physics.impulse_joints.remove(grip.joint, true);
-    // The part and the boards welded to it.
-    let part = world.objects[part].body;
-    let mut bodies: Vec<RigidBodyHandle> = world
-        .physics
-        .impulse_joints
-        .attached_joints(part)
-        .flat_map(|(a, b, _, _)| [a, b])
-        .collect();
-    bodies.push(part);
-    for b in bodies {
-        if let Some(body) = world.physics.bodies.get_mut(b)
-            && body.is_dynamic()
-        {
-            body.set_linvel(Vector::ZERO, true);
-            body.set_angvel(Vector::ZERO, true);
-        }
+    let body = &mut world.physics.bodies[world.objects[part].body];
+    if body.is_dynamic() {
+        body.set_linvel(Vector::ZERO, true);
+        body.set_angvel(Vector::ZERO, true);
     }
     let physics = &mut world.physics;
     physics.bodies.remove(

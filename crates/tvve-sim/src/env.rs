@@ -295,7 +295,7 @@ impl Env {
         if open {
             for _ in 0..SETTLE_STEPS {
                 // Loose objects falling or rolling; a drawer or hinge (its joint friction stops
-                // it) and the parts welded to it do not hold the arm up.
+                // it) does not hold the arm up.
                 let moving = self.world.objects.iter().any(|o| {
                     let b = &self.world.physics.bodies[o.body];
                     o.spec.role == ObjectRole::Graspable

@@ -3,7 +3,8 @@
 use tvve_sim::task::{all_tasks, task_by_name};
 use tvve_sim::{Env, EnvOptions, record_expert};
 
-/// Expert success over 50 seeds per task (the issue asks for >= 95 %), and a do-nothing policy fails.
+/// Expert success over 50 seeds per task (at least 95 %: each failed expert run is a seed without
+/// a training demo), and a do-nothing policy fails.
 #[test]
 fn experts_succeed_and_doing_nothing_fails() {
     for task in all_tasks() {

@@ -1,4 +1,4 @@
-//! Five of the paper's RLBench tasks (issue 16): close_jar, reach_and_drag,
+//! Five of the paper's RLBench tasks: close_jar, reach_and_drag,
 //! insert_onto_square_peg, place_cups and put_item_in_drawer. Per task: the scripted expert over
 //! 50 seeds with the arm's contacts off and on (the default), doing nothing, the variations and
 //! phrasings (each naming the variation's choice), and the number of keyframes PerAct's discovery

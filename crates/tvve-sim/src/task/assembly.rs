@@ -9,23 +9,6 @@ use crate::World;
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
 
-/// A rotation about world z.
-pub(super) fn yaw(angle: f64) -> Quaternion {
-    Quaternion::from_axis_angle(nalgebra::Vector3::z(), angle)
-}
-
-/// The yaw of a rotation about world z.
-pub(super) fn yaw_of(rotation: &Quaternion) -> f64 {
-    let r = rotation.to_matrix();
-    r[(1, 0)].atan2(r[(0, 0)])
-}
-
-/// `angle` shifted by a multiple of `period` into `(-period / 2, period / 2]` (a shape that
-/// looks the same after a turn of `period`).
-pub(super) fn fold(angle: f64, period: f64) -> f64 {
-    angle - period * (angle / period).round()
-}
-
 /// A fixed box between world corners `min` and `max` (axis-aligned).
 pub(super) fn fixed_box(
     world: &mut World,

@@ -8,7 +8,7 @@
 
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::put_block_in_bin::face_yaw;
+use super::angles::face_yaw;
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, pose, spawn_positions,
     top_down,

@@ -1,16 +1,16 @@
 //! `insert_onto_square_peg` (RLBench): a square ring lies on the table beside a base with three
 //! square spokes, one of the named colour and two of other colours; put the ring onto the named
 //! spoke. As RLBench's, success is the ring around that spoke, down on it, and the variation is the
-//! colour (the named spoke's place on the base is seeded). Ours: the ring is four bars welded
-//! around a square hole (any bar can be grasped), and the expert lets it go just above the spoke's
-//! top, so it drops down the spoke rather than being slid all the way (held lower, the finger in
-//! the hole would open into the spoke). The expert: above the ring's root bar, down and grasp,
-//! lift, over the spoke with the hole centred on it, down to just above its top and release.
+//! colour (the named spoke's place on the base is seeded). Ours: the ring is four bars, one rigid
+//! body around a square hole (any bar can be grasped), and the expert lets it go just above the
+//! spoke's top, so it drops down the spoke rather than being slid all the way (held lower, the
+//! finger in the hole would open into the spoke). The expert: above the ring's root bar, down and
+//! grasp, lift, over the spoke with the hole centred on it, down to just above its top and release.
 
 use nalgebra::Vector3;
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::{weld, wrap, yaw_of};
+use super::angles::{fold, yaw_of};
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, pose, top_down,
 };
@@ -37,7 +37,7 @@ const RING_GAP: f64 = 0.22;
 /// Gap between the ring's bottom and the spoke's top when the expert lets go.
 const DROP_GAP: f64 = 0.003;
 
-/// Damping of the ring's bars: a dropped ring comes to rest quickly rather than rattling on.
+/// Damping of the ring: a dropped ring comes to rest quickly rather than rattling on.
 const DAMPING: f32 = 3.0;
 
 /// The task.
@@ -138,10 +138,10 @@ impl Task for InsertOntoSquarePeg {
             ([0.0, side], [inner, BAR, RING_HALF_Z]),
             ([0.0, -side], [inner, BAR, RING_HALF_Z]),
         ];
-        let mut root = 0;
-        for (k, (offset, half)) in bars.into_iter().enumerate() {
+        let bar = |k: usize| {
+            let (offset, half) = bars[k];
             let o = rot.rotate(Vector3::new(offset[0], offset[1], 0.0));
-            let index = world.add(ObjectSpec {
+            ObjectSpec {
                 name: if k == 0 {
                     "ring".into()
                 } else {
@@ -151,16 +151,15 @@ impl Task for InsertOntoSquarePeg {
                 material: Material::solid([0.55, 0.55, 0.6]),
                 pose: pose([centre[0] + o.x, centre[1] + o.y, z], rot),
                 role: ObjectRole::Graspable,
-            });
-            if k == 0 {
-                root = index;
-            } else {
-                weld(world, root, index);
             }
-            let body = &mut world.physics.bodies[world.objects[index].body];
-            body.set_linear_damping(DAMPING);
-            body.set_angular_damping(DAMPING);
+        };
+        let root = world.add(bar(0));
+        for k in 1..bars.len() {
+            world.add_part_at(root, bar(k));
         }
+        let body = &mut world.physics.bodies[world.objects[root].body];
+        body.set_linear_damping(DAMPING);
+        body.set_angular_damping(DAMPING);
         world.settle(40)
     }
 
@@ -184,7 +183,7 @@ impl Task for InsertOntoSquarePeg {
         // Fingers across the root bar: along the ring's x, folded to the nearer of two yaws.
         let ring_yaw = yaw_of(&bar.rotation);
         let g = [ring_yaw, ring_yaw + std::f64::consts::PI]
-            .map(wrap)
+            .map(|a| fold(a, std::f64::consts::TAU))
             .into_iter()
             .min_by(|a, b| a.abs().total_cmp(&b.abs()))
             .expect("two yaws");
@@ -199,11 +198,10 @@ impl Task for InsertOntoSquarePeg {
         vec![
             action([grip.x, grip.y, grip.z + 0.1], grasp, true, false),
             action([grip.x, grip.y, grip.z], grasp, false, true),
-            // Carrying moves skip the planner's collision checks: it would count the ring's other
-            // bars, left where they were, as obstacles (the paths run above all else).
-            action([grip.x, grip.y, over], grasp, false, true),
-            action([x, y, over], grasp, false, true),
-            action([x, y, release], grasp, true, true),
+            // Carried with collision checks (the whole ring), down to just above the spoke.
+            action([grip.x, grip.y, over], grasp, false, false),
+            action([x, y, over], grasp, false, false),
+            action([x, y, release], grasp, true, false),
         ]
     }
 }

@@ -11,7 +11,8 @@
 
 use tvve_geom::SeededRng;
 
-use super::assembly::{compound, fixed_box, yaw};
+use super::angles::yaw;
+use super::assembly::{compound, fixed_box};
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, pose, spawn_positions,
     top_down,

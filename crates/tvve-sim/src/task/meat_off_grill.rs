@@ -4,7 +4,7 @@
 
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::put_block_in_bin::face_yaw;
+use super::angles::face_yaw;
 use super::{ExpertAction, Task, action, check_variation, pose, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::{Material, Texture};

@@ -1,6 +1,7 @@
 //! Tasks: what to build, what counts as success, and how an expert solves it (RLBench's `Task`
 //! with its variations, instruction phrasings and waypoint-based demos).
 
+mod angles;
 mod close_drawer;
 mod meat_off_grill;
 mod open_drawer;
@@ -17,14 +18,13 @@ mod take_plug_out;
 mod toilet_seat_down;
 mod turn_tap;
 
-// The paper's tasks, part A (issue 16).
+// More of the paper's 18 tasks (PAPER18), checked by tests/tasks_paper_a.rs.
 mod close_jar;
-mod compose;
 mod insert_onto_square_peg;
 mod place_cups;
 mod put_item_in_drawer;
 mod reach_and_drag;
-// The paper's tasks, part B (issue 16).
+// More of the paper's 18 tasks (PAPER18), checked by tests/tasks_paper_b.rs.
 mod assembly;
 mod light_bulb_in;
 mod place_shape_in_shape_sorter;
@@ -49,13 +49,13 @@ pub use take_plug_out::TakePlugOut;
 pub use toilet_seat_down::ToiletSeatDown;
 pub use turn_tap::TurnTap;
 
-// The paper's tasks, part A (issue 16).
+// More of the paper's 18 tasks (PAPER18), checked by tests/tasks_paper_a.rs.
 pub use close_jar::CloseJar;
 pub use insert_onto_square_peg::InsertOntoSquarePeg;
 pub use place_cups::PlaceCups;
 pub use put_item_in_drawer::PutItemInDrawer;
 pub use reach_and_drag::ReachAndDrag;
-// The paper's tasks, part B (issue 16).
+// More of the paper's 18 tasks (PAPER18), checked by tests/tasks_paper_b.rs.
 pub use light_bulb_in::LightBulbIn;
 pub use place_shape_in_shape_sorter::PlaceShapeInShapeSorter;
 pub use put_money_in_safe::PutMoneyInSafe;
@@ -108,13 +108,13 @@ pub fn all_tasks() -> Vec<Box<dyn Task>> {
         Box::new(MeatOffGrill),
         Box::new(PlaceWineAtRackLocation),
         Box::new(TakePlugOut),
-        // The paper's tasks, part A (issue 16).
+        // More of the paper's 18 tasks (PAPER18), checked by tests/tasks_paper_a.rs.
         Box::new(CloseJar),
         Box::new(ReachAndDrag),
         Box::new(InsertOntoSquarePeg),
         Box::new(PlaceCups),
         Box::new(PutItemInDrawer),
-        // The paper's tasks, part B (issue 16).
+        // More of the paper's 18 tasks (PAPER18), checked by tests/tasks_paper_b.rs.
         Box::new(PutMoneyInSafe),
         Box::new(LightBulbIn),
         Box::new(PlaceShapeInShapeSorter),

@@ -4,6 +4,7 @@
 
 use tvve_geom::SeededRng;
 
+use super::angles::face_yaw;
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, spawn_positions,
     top_down,
@@ -87,11 +88,7 @@ impl Task for PickAndLift {
         let pose = world.object_pose(b);
         let p = pose.translation;
         // Align the fingers with the block's faces: its yaw, folded into (-45, 45] degrees.
-        let r = pose.rotation.to_matrix();
-        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
-        let quarter = std::f64::consts::FRAC_PI_2;
-        let yaw = yaw - quarter * (yaw / quarter).round();
-        let grip = top_down(yaw);
+        let grip = top_down(face_yaw(&pose.rotation));
         vec![
             action([p.x, p.y, p.z + 0.1], grip, true, false),
             action([p.x, p.y, p.z], grip, false, true),

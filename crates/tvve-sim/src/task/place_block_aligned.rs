@@ -9,6 +9,7 @@
 
 use tvve_geom::{Pose, Quaternion, SeededRng};
 
+use super::angles::fold_towards;
 use super::{ExpertAction, Task, action, check_variation, pose, spawn_positions, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
@@ -40,12 +41,6 @@ const CLEARANCE: f64 = 0.1;
 
 /// The task.
 pub struct PlaceBlockAligned;
-
-/// `yaw` shifted by a multiple of 90 degrees to lie within 45 degrees of `near`.
-fn fold_towards(yaw: f64, near: f64) -> f64 {
-    let quarter = std::f64::consts::FRAC_PI_2;
-    yaw + quarter * ((near - yaw) / quarter).round()
-}
 
 /// The yaw about world z of a cuboid's side faces, folded into [-45, 45] degrees; `None` unless
 /// one of its faces is down (its axis within 10 degrees of vertical).

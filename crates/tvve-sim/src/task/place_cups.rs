@@ -1,16 +1,16 @@
 //! `place_cups` (RLBench): three mugs stand on the table beside a cup holder with three spokes;
 //! hang 1, 2 or 3 of them (the variation) on the spokes by their handles. As RLBench's, success is
 //! that many mugs on spokes with nothing grasped. Ours: a mug is a box with a handle loop of three
-//! bars welded to its side, and the holder is a board with three upright pins in a row instead of
-//! RLBench's mug tree with slanted spokes, so a mug is lowered with its handle loop around a pin
-//! and stands on the board. The expert, per mug: above it, down and grasp across the body (the
-//! hand clear of the handle), lift, over the next pin with the handle's hole on it, down to the
-//! board and release; then up.
+//! bars on its side (one rigid body), and the holder is a board with three upright pins in a row
+//! instead of RLBench's mug tree with slanted spokes, so a mug is lowered with its handle loop
+//! around a pin and stands on the board. The expert, per mug: above it, down and grasp across the
+//! body (the hand clear of the handle), lift, over the next pin with the handle's hole on it, down
+//! to the board and release; then up.
 
 use nalgebra::Vector3;
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::{weld, yaw_of};
+use super::angles::yaw_of;
 use super::{ExpertAction, Task, action, check_variation, pose, spawn_positions, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
@@ -147,18 +147,11 @@ impl Task for PlaceCups {
         for (k, s) in spots.iter().enumerate() {
             // The handle points anywhere from the robot's left to its right, never at it.
             let rot = Quaternion::from_axis_angle(Vector3::z(), rng.uniform(-1.5, 1.5));
-            let at = |x: f64, y: f64, z: f64| {
-                let o = rot.rotate(Vector3::new(x, y, z));
-                pose(
-                    [s[0] + o.x, s[1] + o.y, TABLE_TOP_Z + CUP[2] + 1e-4 + o.z],
-                    rot,
-                )
-            };
             let body = world.add(ObjectSpec {
                 name: format!("cup{k}"),
                 shape: ObjectShape::Cuboid { half: CUP },
                 material: white.clone(),
-                pose: at(0.0, 0.0, 0.0),
+                pose: pose([s[0], s[1], TABLE_TOP_Z + CUP[2] + 1e-4], rot),
                 role: ObjectRole::Graspable,
             });
             // Two side bars out from the body's +x face and an outer bar across their ends,
@@ -170,14 +163,16 @@ impl Task for PlaceCups {
                 (outer, [0.063, 0.0]),
             ];
             for (j, (half, [x, y])) in parts.into_iter().enumerate() {
-                let bar = world.add(ObjectSpec {
-                    name: format!("cup{k}_handle{j}"),
-                    shape: ObjectShape::Cuboid { half },
-                    material: white.clone(),
-                    pose: at(x, y, HANDLE_Z),
-                    role: ObjectRole::Graspable,
-                });
-                weld(world, body, bar);
+                world.add_part(
+                    body,
+                    ObjectSpec {
+                        name: format!("cup{k}_handle{j}"),
+                        shape: ObjectShape::Cuboid { half },
+                        material: white.clone(),
+                        pose: pose([x, y, HANDLE_Z], Quaternion::IDENTITY),
+                        role: ObjectRole::Graspable,
+                    },
+                );
             }
         }
         world.settle(40)
@@ -236,11 +231,11 @@ impl Task for PlaceCups {
             actions.extend([
                 action([p.x, p.y, grip_z + 0.1], grasp, true, false),
                 action([p.x, p.y, grip_z], grasp, false, true),
-                // Carrying moves skip the planner's collision checks: it would count the mug's
-                // own handle, left where it was, as an obstacle (the paths run above all else).
-                action([p.x, p.y, carry], grasp, false, true),
-                action([c.x, c.y, carry], place, false, true),
-                action([c.x, c.y, rest], place, true, true),
+                // Carried with collision checks (the whole mug), down with the pin through the
+                // handle's hole.
+                action([p.x, p.y, carry], grasp, false, false),
+                action([c.x, c.y, carry], place, false, false),
+                action([c.x, c.y, rest], place, true, false),
                 // Straight up, clear of the mug, before anything else.
                 action([c.x, c.y, carry], place, true, true),
             ]);

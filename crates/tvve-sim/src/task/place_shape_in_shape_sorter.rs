@@ -11,7 +11,8 @@
 
 use tvve_geom::SeededRng;
 
-use super::assembly::{compound, fixed_box, fold, yaw, yaw_of};
+use super::angles::{fold, yaw, yaw_of};
+use super::assembly::{compound, fixed_box};
 use super::{ExpertAction, Task, action, check_variation, pose, spawn_positions, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;

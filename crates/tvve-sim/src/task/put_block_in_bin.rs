@@ -7,6 +7,7 @@
 
 use tvve_geom::{Quaternion, SeededRng};
 
+use super::angles::face_yaw;
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, pose, top_down,
 };
@@ -48,14 +49,6 @@ fn block_spots(rng: &mut SeededRng, bin: [f64; 2], n: usize) -> Vec<[f64; 2]> {
         }
     }
     out
-}
-
-/// The yaw of the block's faces about world z, folded into (-45, 45] degrees.
-pub(super) fn face_yaw(rotation: &Quaternion) -> f64 {
-    let r = rotation.to_matrix();
-    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
-    let quarter = std::f64::consts::FRAC_PI_2;
-    yaw - quarter * (yaw / quarter).round()
 }
 
 impl Task for PutBlockInBin {

@@ -2,15 +2,15 @@
 //! top of it; open the named drawer and put the block inside. As RLBench's, success is the block
 //! inside that drawer. Ours: the chest is hollow (fixed boards), each drawer a front panel on a
 //! prismatic rail (the grasped part; it slides with the tool along the rail) with a floor, sides
-//! and a back welded to it, so a drawer is an open box that carries what lies in it. The chest
-//! faces the robot (the front camera sees its back). The expert: in front of the handle, grasp
-//! it, pull and let go, up turning the hand to point down, above the block, grasp it, lift, over
-//! the open drawer, down and release, and up.
+//! and a back as parts of its body, so a drawer is an open box that carries what lies in it. The
+//! chest faces the robot (the front camera sees its back). The expert: in front of the handle,
+//! grasp it, pull and let go, up turning the hand to point down, above the block, grasp it, lift,
+//! over the open drawer, down and release, and up.
 
 use nalgebra::Vector3;
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::{weld, wrap};
+use super::angles::{face_yaw, fold};
 use super::open_drawer::handle_roll;
 use super::wrist::wrist_friendly;
 use super::{
@@ -56,9 +56,9 @@ fn lifted(p: &[f64; 3]) -> [f64; 3] {
     [p[0], p[1], TABLE_TOP_Z + CHEST_H + 0.12]
 }
 
-/// Adds a box by its (min, max) corners in the frame `(origin, no rotation)`.
-fn board(world: &mut World, name: String, min: [f64; 3], max: [f64; 3], colour: [f32; 3]) -> usize {
-    world.add(ObjectSpec {
+/// A fixed box by its world (min, max) corners, axis-aligned.
+fn board(name: String, min: [f64; 3], max: [f64; 3], colour: [f32; 3]) -> ObjectSpec {
+    ObjectSpec {
         name,
         shape: ObjectShape::Cuboid {
             half: std::array::from_fn(|j| (max[j] - min[j]) / 2.0),
@@ -69,7 +69,7 @@ fn board(world: &mut World, name: String, min: [f64; 3], max: [f64; 3], colour: 
             Quaternion::IDENTITY,
         ),
         role: ObjectRole::Fixed,
-    })
+    }
 }
 
 /// The inside of the named drawer as (min, max) corners, from its front panel's current pose.
@@ -132,7 +132,7 @@ impl Task for PutItemInDrawer {
             ),
         ];
         for (k, (min, max)) in boards.into_iter().enumerate() {
-            board(world, format!("chest{k}"), min, max, wood);
+            world.add(board(format!("chest{k}"), min, max, wood));
         }
         for (k, name) in DRAWERS.iter().enumerate() {
             let zc = z0 + DRAWER_Z[k];
@@ -169,14 +169,8 @@ impl Task for PutItemInDrawer {
                 ),
             ];
             for (j, (min, max)) in parts.into_iter().enumerate() {
-                let part = board(
-                    world,
-                    format!("drawer_{name}_{j}"),
-                    min,
-                    max,
-                    [0.62, 0.48, 0.36],
-                );
-                weld(world, panel, part);
+                let part = board(format!("drawer_{name}_{j}"), min, max, [0.62, 0.48, 0.36]);
+                world.add_part_at(panel, part);
             }
             if k == variation {
                 world.target = Some(panel);
@@ -234,8 +228,8 @@ impl Task for PutItemInDrawer {
         // Hand across y over the block (it then fits between the drawer's sides): the block's
         // face yaw nearest 90 degrees.
         let quarter = std::f64::consts::FRAC_PI_2;
-        let yaw = super::put_block_in_bin::face_yaw(&block.rotation) + quarter;
-        let grip = top_down(wrap(yaw));
+        let yaw = face_yaw(&block.rotation) + quarter;
+        let grip = top_down(fold(yaw, std::f64::consts::TAU));
         // Over the middle of the open drawer's part outside the chest.
         let panel = world.object_pose(d).translation;
         let (dx, dy) = (panel.x + (PANEL - PULL) / 2.0, panel.y);
@@ -266,8 +260,9 @@ impl Task for PutItemInDrawer {
             .enumerate()
             .map(|(k, (p, r, _))| (*p, *r, k == 5))
             .collect();
-        // Collision checks on the way to the handle and to the block, and carrying it over.
-        let checked = [0, 5, 7, 8];
+        // Collision checks on the way to the handle, pulling the drawer (its whole box), on the
+        // way to the block, and carrying it over.
+        let checked = [0, 2, 5, 7, 8];
         keyframes
             .iter()
             .zip(wrist_friendly(world, &turns))

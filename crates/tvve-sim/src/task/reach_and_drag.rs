@@ -1,17 +1,17 @@
-//! `reach_and_drag` (RLBench): a stick, a cube and a target square of the named colour lie on
-//! the table; grasp the stick by one end and use its other end to drag the cube onto the target.
-//! As RLBench's, there is one target (the variation is its colour) and success is the cube's
-//! centre over the target square. Ours: the stick is a dark handle box with a long shaft box welded
-//! to it (the grasp closes on the handle), the cube lies farther from the robot than the target,
-//! and the held shaft pushes the cube through rapier's contacts as the tool moves (with the
-//! world's smooth kinematics, see `World::smooth_kinematics`). The expert: above the handle, down
-//! and grasp, lift, over the far side of the cube with the shaft across the drag direction, down
-//! to just above the table, and drag it in one straight move.
+//! `reach_and_drag` (RLBench): a stick, a cube and a target square of the named colour lie on the
+//! table; grasp the stick by one end and use its other end to drag the cube onto the target. As
+//! RLBench's, there is one target (the variation is its colour) and success is the cube's centre
+//! over the target square. Ours: the stick is a dark handle box with a long shaft box, one rigid
+//! body (the grasp closes on the handle), the cube lies farther from the robot than the target, and
+//! the held shaft pushes the cube through rapier's contacts as the tool moves (with the world's
+//! smooth kinematics, see `World::smooth_kinematics`). The expert: above the handle, down and
+//! grasp, lift, over the far side of the cube with the shaft across the drag direction, down to
+//! just above the table, and drag it in one straight move.
 
 use nalgebra::Vector2;
 use tvve_geom::{Quaternion, SeededRng};
 
-use super::compose::{weld, wrap};
+use super::angles::fold;
 use super::{COLOURS, ExpertAction, Task, action, check_variation, pose, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
 use crate::raster::Material;
@@ -108,7 +108,6 @@ impl Task for ReachAndDrag {
             std::f64::consts::PI
         } + rng.uniform(-0.3, 0.3);
         let rotation = Quaternion::from_axis_angle(nalgebra::Vector3::z(), yaw);
-        let along = rotation.rotate(nalgebra::Vector3::x());
         let z = TABLE_TOP_Z + HANDLE[2] + 1e-4;
         let handle = world.add(ObjectSpec {
             name: "stick".into(),
@@ -117,15 +116,16 @@ impl Task for ReachAndDrag {
             pose: pose([sx, sy, z], rotation),
             role: ObjectRole::Graspable,
         });
-        let c = along * (HANDLE[0] + SHAFT[0] + 0.001);
-        let shaft = world.add(ObjectSpec {
-            name: "stick_shaft".into(),
-            shape: ObjectShape::Cuboid { half: SHAFT },
-            material: Material::solid([0.62, 0.45, 0.28]),
-            pose: pose([sx + c.x, sy + c.y, z], rotation),
-            role: ObjectRole::Graspable,
-        });
-        weld(world, handle, shaft);
+        world.add_part(
+            handle,
+            ObjectSpec {
+                name: "stick_shaft".into(),
+                shape: ObjectShape::Cuboid { half: SHAFT },
+                material: Material::solid([0.62, 0.45, 0.28]),
+                pose: pose([HANDLE[0] + SHAFT[0] + 0.001, 0.0, 0.0], Quaternion::IDENTITY),
+                role: ObjectRole::Graspable,
+            },
+        );
 
         world.settle(40)
     }
@@ -170,7 +170,7 @@ impl Task for ReachAndDrag {
         let phi = u.y.atan2(u.x);
         let (g, yaw) = [1.0, -1.0]
             .map(|a: f64| {
-                let g = wrap(phi + a * std::f64::consts::FRAC_PI_2);
+                let g = fold(phi + a * std::f64::consts::FRAC_PI_2, std::f64::consts::TAU);
                 (g, (a * s.x).atan2(-a * s.y))
             })
             .into_iter()
@@ -186,11 +186,11 @@ impl Task for ReachAndDrag {
         vec![
             action([grip.x, grip.y, grip.z + 0.1], grasp, true, false),
             action([grip.x, grip.y, grip.z], grasp, false, true),
-            // Carrying moves skip the planner's collision checks: it would count the shaft, left
-            // where it was, as an obstacle (the paths run above all else).
-            action([grip.x, grip.y, high], grasp, false, true),
-            action([start.x, start.y, high], dragging, false, true),
-            action([start.x, start.y, low], dragging, false, true),
+            // Carried with collision checks (the whole stick) up, over and down beside the cube;
+            // the drag pushes the cube, so it goes unchecked.
+            action([grip.x, grip.y, high], grasp, false, false),
+            action([start.x, start.y, high], dragging, false, false),
+            action([start.x, start.y, low], dragging, false, false),
             action([end.x, end.y, low], dragging, false, true),
         ]
     }

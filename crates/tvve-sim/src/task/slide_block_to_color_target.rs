@@ -8,6 +8,7 @@
 
 use tvve_geom::{Quaternion, SeededRng};
 
+use super::angles::face_yaw;
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, pose, spawn_positions, top_down,
 };
@@ -40,15 +41,6 @@ pub struct SlideBlockToColorTarget;
 /// The name of the target of `TARGET_COLOURS[k]`, e.g. `target_green`.
 fn target_name(k: usize) -> String {
     format!("target_{}", COLOURS[TARGET_COLOURS[k]].0)
-}
-
-/// The yaw of a pose about world z, folded into [-45, 45] degrees (a block looks the same after a
-/// quarter turn).
-fn face_yaw(rotation: &Quaternion) -> f64 {
-    let r = rotation.to_matrix();
-    let yaw = r[(1, 0)].atan2(r[(0, 0)]);
-    let quarter = std::f64::consts::FRAC_PI_2;
-    yaw - quarter * (yaw / quarter).round()
 }
 
 impl Task for SlideBlockToColorTarget {

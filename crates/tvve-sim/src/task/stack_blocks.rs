@@ -7,6 +7,7 @@
 
 use tvve_geom::{Quaternion, SeededRng};
 
+use super::angles::{fold_towards, yaw_of};
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, pose, spawn_positions,
     top_down,
@@ -37,19 +38,6 @@ pub struct StackBlocks;
 /// The resting height of the centre of the `level`-th block of a stack (0: on the table).
 fn stack_z(level: usize) -> f64 {
     TABLE_TOP_Z + BLOCK_HALF * (2 * level + 1) as f64
-}
-
-/// The yaw of a pose about world z.
-fn yaw_of(rotation: &Quaternion) -> f64 {
-    let r = rotation.to_matrix();
-    r[(1, 0)].atan2(r[(0, 0)])
-}
-
-/// `yaw` shifted by a multiple of 90 degrees to lie within 45 degrees of `near` (a block looks the
-/// same after a quarter turn).
-fn fold_towards(yaw: f64, near: f64) -> f64 {
-    let quarter = std::f64::consts::FRAC_PI_2;
-    yaw + quarter * ((near - yaw) / quarter).round()
 }
 
 impl Task for StackBlocks {

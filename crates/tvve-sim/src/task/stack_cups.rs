@@ -10,7 +10,8 @@
 
 use tvve_geom::SeededRng;
 
-use super::assembly::{compound, yaw};
+use super::angles::yaw;
+use super::assembly::compound;
 use super::{
     COLOURS, ExpertAction, Task, action, check_variation, distinct_colours, pose, spawn_positions,
     top_down,

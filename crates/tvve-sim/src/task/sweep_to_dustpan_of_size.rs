@@ -12,7 +12,8 @@
 use nalgebra::Vector3;
 use tvve_geom::{Pose, SeededRng};
 
-use super::assembly::{box_in, compound, yaw, yaw_of};
+use super::angles::{yaw, yaw_of};
+use super::assembly::{box_in, compound};
 use super::wrist::wrist_friendly;
 use super::{ExpertAction, Task, action, check_variation, pose, spawn_positions, top_down};
 use crate::object::{ObjectRole, ObjectShape, ObjectSpec};
