@@ -5,8 +5,7 @@
 use nalgebra::{Matrix3, Vector3};
 use tvve_geom::{Pose, Quaternion};
 
-use crate::robot::JointVector;
-use crate::world::World;
+use crate::robot::{JointVector, PandaKinematics};
 
 /// Radius of the link capsules.
 pub const LINK_RADIUS: f64 = 0.055;
@@ -43,9 +42,9 @@ impl ArmPart {
 
 /// The arm's parts for joint positions `q` and finger opening `finger`. The first part (the base
 /// link) stands on the table and is left out of collision checks against it.
-pub fn arm_parts(world: &World, q: &JointVector, finger: f64) -> Vec<ArmPart> {
-    let frames = world.kinematics.link_frames(q);
-    let mut points: Vec<Vector3<f64>> = vec![world.kinematics.base().translation];
+pub fn arm_parts(kinematics: &PandaKinematics, q: &JointVector, finger: f64) -> Vec<ArmPart> {
+    let frames = kinematics.link_frames(q);
+    let mut points: Vec<Vector3<f64>> = vec![kinematics.base().translation];
     points.extend(frames.iter().map(|f| f.translation));
     let mut parts = Vec::new();
     for w in points.windows(2) {
@@ -63,7 +62,7 @@ pub fn arm_parts(world: &World, q: &JointVector, finger: f64) -> Vec<ArmPart> {
             radius: LINK_RADIUS,
         });
     }
-    let tcp = world.kinematics.tcp(q);
+    let tcp = kinematics.tcp(q);
     let at = |x: f64, y: f64, z: f64| {
         tcp.compose(&Pose {
             rotation: Quaternion::IDENTITY,

@@ -1,34 +1,39 @@
 //! How kinematic bodies reach their pose for a control step. Rapier moves a kinematic body to
 //! its next pose within one physics step, so a body given the control step's whole motion at
-//! once moves SUBSTEPS times faster than the tool, for one substep, and kicks what it touches.
-//! With [`World::smooth_kinematics`] the motion is split evenly over the substeps instead.
+//! once moves as many times faster than the tool as there are substeps, for one substep, and kicks
+//! With [`World::smooth_kinematics`](crate::World::smooth_kinematics) the motion is split
+//! evenly over the substeps instead.
 
-use rapier3d::prelude::RigidBodyHandle;
+use rapier3d::prelude::{PhysicsWorld, RigidBodyHandle};
 use tvve_geom::{Pose, Quaternion};
 
 use crate::convert::{from_rapier, to_rapier};
-use crate::world::{SUBSTEPS, World};
 
-/// Advances physics by one control step, moving each kinematic body in `targets` to its pose:
-/// all at once in the first substep, or evenly over the substeps when the world asks for it.
-pub(crate) fn step_to(world: &mut World, targets: &[(RigidBodyHandle, Pose)]) {
-    let smooth = world.smooth_kinematics;
+/// Advances physics by one control step of `substeps` physics steps, moving each kinematic body
+/// in `targets` to its pose: all at once in the first substep, or evenly over the substeps when
+/// `smooth`.
+pub(crate) fn step_to(
+    physics: &mut PhysicsWorld,
+    targets: &[(RigidBodyHandle, Pose)],
+    substeps: usize,
+    smooth: bool,
+) {
     let starts: Vec<Pose> = targets
         .iter()
-        .map(|(b, _)| from_rapier(world.physics.bodies[*b].position()))
+        .map(|(b, _)| from_rapier(physics.bodies[*b].position()))
         .collect();
-    for s in 1..=SUBSTEPS {
+    for s in 1..=substeps {
         if s == 1 || smooth {
             for ((body, to), from) in targets.iter().zip(&starts) {
-                let pose = if smooth && s < SUBSTEPS {
-                    between(from, to, s as f64 / SUBSTEPS as f64)
+                let pose = if smooth && s < substeps {
+                    between(from, to, s as f64 / substeps as f64)
                 } else {
                     *to
                 };
-                world.physics.bodies[*body].set_next_kinematic_position(to_rapier(&pose));
+                physics.bodies[*body].set_next_kinematic_position(to_rapier(&pose));
             }
         }
-        world.physics.step();
+        physics.step();
     }
 }
 

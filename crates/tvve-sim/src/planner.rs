@@ -185,7 +185,7 @@ pub fn in_collision(world: &World, q: &JointVector) -> bool {
         held_body.is_none() || world.physics.colliders.get(h).and_then(|c| c.parent()) != held_body
     };
     let query = world.physics.query_pipeline();
-    let parts = arm_parts(world, q, world.arm.finger);
+    let parts = arm_parts(&world.kinematics, q, world.arm.finger);
     let hits = |pose: &Pose, shape: &dyn Shape, skip_table: bool| {
         query
             .intersect_shape(to_rapier(pose), shape)

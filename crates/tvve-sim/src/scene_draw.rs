@@ -66,7 +66,7 @@ impl SceneMeshes {
             .iter()
             .map(|o| (o.spec.shape.mesh(), o.spec.material.clone()))
             .collect();
-        let arm_meshes = arm_parts(world, &world.arm.q, world.arm.finger)
+        let arm_meshes = arm_parts(&world.kinematics, &world.arm.q, world.arm.finger)
             .iter()
             .map(|p| match *p {
                 ArmPart::Capsule {
@@ -136,7 +136,7 @@ impl SceneMeshes {
             }
         }
         if with_arm {
-            for (part, mesh) in arm_parts(world, &world.arm.q, world.arm.finger)
+            for (part, mesh) in arm_parts(&world.kinematics, &world.arm.q, world.arm.finger)
                 .iter()
                 .zip(&self.arm_meshes)
             {

@@ -239,7 +239,7 @@ impl World {
     pub fn control_step(&mut self) -> Result<(), SimError> {
         let mut targets = Vec::new();
         if !self.arm_bodies.is_empty() {
-            let parts = arm_parts(self, &self.arm.q, self.arm.finger);
+            let parts = arm_parts(&self.kinematics, &self.arm.q, self.arm.finger);
             for ((body, _), part) in self.arm_bodies.iter().zip(&parts) {
                 targets.push((*body, part.pose()));
             }
@@ -250,7 +250,7 @@ impl World {
         } else if let Some((i, rel)) = self.arm.held {
             targets.push((self.objects[i].body, self.tcp().compose(&rel)));
         }
-        crate::kinematic::step_to(self, &targets);
+        crate::kinematic::step_to(&mut self.physics, &targets, SUBSTEPS, self.smooth_kinematics);
         self.log_presses();
         self.check_sane()
     }
@@ -279,7 +279,7 @@ impl World {
         if !self.arm_bodies.is_empty() {
             return;
         }
-        for part in arm_parts(self, &self.arm.q, self.arm.finger) {
+        for part in arm_parts(&self.kinematics, &self.arm.q, self.arm.finger) {
             let body = self
                 .physics
                 .bodies

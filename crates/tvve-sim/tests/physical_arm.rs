@@ -143,7 +143,7 @@ fn the_fingers_open_along_tool_y() {
     .unwrap();
     let w = &env.world;
     let tcp = w.tcp();
-    let parts = tvve_sim::arm_parts(w, &w.arm.q, 0.03);
+    let parts = tvve_sim::arm_parts(&w.kinematics, &w.arm.q, 0.03);
     let n = parts.len();
     let (a, b) = (parts[n - 2].pose(), parts[n - 1].pose());
     let local = |p: &tvve_geom::Pose| tcp.inverse().transform_point(p.translation);
@@ -254,7 +254,7 @@ fn recorded_gripper_pose_is_the_tool_frame() {
         )
         .unwrap();
         let w = &env.world;
-        let parts = tvve_sim::arm_parts(w, &w.arm.q, w.arm.finger);
+        let parts = tvve_sim::arm_parts(&w.kinematics, &w.arm.q, w.arm.finger);
         let n = parts.len();
         let between = parts[n - 1].pose().translation - parts[n - 2].pose().translation;
         let y = recorded.rotation.rotate(nalgebra::Vector3::y());

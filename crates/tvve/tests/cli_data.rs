@@ -97,7 +97,7 @@ fn data_commands_on_a_synthetic_dataset() {
         Some(3 * frames_per_episode_keyframes(&ep0))
     );
 
-    // Issue 17: episode 2's descriptions hold a pickled Observation (as RLBench's own test
+    // Episode 2's descriptions hold a pickled Observation (as RLBench's own test
     // assets do). That is a warning, not a problem: inspect succeeds and keyframes still work.
     let ep2 = root.join("synthetic_pick/all_variations/episodes/episode2");
     let observation = tvve_data::pickle::Value::object(

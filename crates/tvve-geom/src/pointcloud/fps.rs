@@ -162,9 +162,10 @@ fn shrink_avx2(xs: &[f32], ys: &[f32], zs: &[f32], c: [f32; 3], dist: &mut [f32]
 }
 
 #[cfg(test)]
-pub(super) mod tests {
+mod tests {
     use proptest::prelude::*;
 
+    use super::super::fps_reference::linear_reference;
     use super::*;
 
     /// The plain scalar loop (the implementation before the vectorised pass), with its seeded
@@ -178,35 +179,6 @@ pub(super) mod tests {
         let mut chosen = linear_reference(xyz, rng.below(m), n.min(m));
         while chosen.len() < n {
             chosen.push(rng.below(m));
-        }
-        chosen
-    }
-
-    /// `take` picks from `first` by the plain scalar loop: every point's distance lowered by
-    /// every pick (also the blocked pass's oracle).
-    pub(in crate::pointcloud) fn linear_reference(
-        xyz: &[[f32; 3]],
-        first: usize,
-        take: usize,
-    ) -> Vec<usize> {
-        let mut dist = vec![f32::INFINITY; xyz.len()];
-        let mut chosen = Vec::with_capacity(take);
-        let mut current = first;
-        for _ in 0..take {
-            chosen.push(current);
-            let c = xyz[current];
-            let mut best = (f32::NEG_INFINITY, 0usize);
-            for (i, (p, d)) in xyz.iter().zip(dist.iter_mut()).enumerate() {
-                let (dx, dy, dz) = (p[0] - c[0], p[1] - c[1], p[2] - c[2]);
-                let d2 = dx * dx + dy * dy + dz * dz;
-                if d2 < *d {
-                    *d = d2;
-                }
-                if *d > best.0 {
-                    best = (*d, i);
-                }
-            }
-            current = best.1;
         }
         chosen
     }

@@ -343,7 +343,7 @@ mod avx2 {
 mod tests {
     use proptest::prelude::*;
 
-    use super::super::fps::tests::linear_reference as linear;
+    use super::super::fps_reference::linear_reference as linear;
     use super::*;
     use crate::SeededRng;
 

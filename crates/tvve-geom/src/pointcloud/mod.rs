@@ -4,6 +4,8 @@
 mod cloud;
 mod fps;
 mod fps_grid;
+#[cfg(test)]
+mod fps_reference;
 mod frame;
 mod ply;
 mod transform;

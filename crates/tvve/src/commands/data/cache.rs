@@ -39,7 +39,8 @@ pub struct DataCacheArgs {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum CollisionFrameArg {
-    /// The frame before the keyframe: the flag of the motion into it (PerAct; RVT issue 91).
+    /// The frame before the keyframe: the flag of the motion into it (PerAct; RVT-2's GitHub
+    /// issue NVlabs/RVT#91).
     BeforeKeyframe,
     /// The keyframe itself (ARP).
     AtKeyframe,
