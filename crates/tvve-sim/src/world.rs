@@ -250,7 +250,12 @@ impl World {
         } else if let Some((i, rel)) = self.arm.held {
             targets.push((self.objects[i].body, self.tcp().compose(&rel)));
         }
-        crate::kinematic::step_to(&mut self.physics, &targets, SUBSTEPS, self.smooth_kinematics);
+        crate::kinematic::step_to(
+            &mut self.physics,
+            &targets,
+            SUBSTEPS,
+            self.smooth_kinematics,
+        );
         self.log_presses();
         self.check_sane()
     }

@@ -3,11 +3,7 @@
 
 /// `take` picks from `first` by the plain scalar loop: every point's distance lowered by
 /// every pick (also the blocked pass's oracle).
-pub(super) fn linear_reference(
-    xyz: &[[f32; 3]],
-    first: usize,
-    take: usize,
-) -> Vec<usize> {
+pub(super) fn linear_reference(xyz: &[[f32; 3]], first: usize, take: usize) -> Vec<usize> {
     let mut dist = vec![f32::INFINITY; xyz.len()];
     let mut chosen = Vec::with_capacity(take);
     let mut current = first;

@@ -122,7 +122,10 @@ impl Task for ReachAndDrag {
                 name: "stick_shaft".into(),
                 shape: ObjectShape::Cuboid { half: SHAFT },
                 material: Material::solid([0.62, 0.45, 0.28]),
-                pose: pose([HANDLE[0] + SHAFT[0] + 0.001, 0.0, 0.0], Quaternion::IDENTITY),
+                pose: pose(
+                    [HANDLE[0] + SHAFT[0] + 0.001, 0.0, 0.0],
+                    Quaternion::IDENTITY,
+                ),
                 role: ObjectRole::Graspable,
             },
         );
