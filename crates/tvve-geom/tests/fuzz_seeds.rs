@@ -7,7 +7,6 @@ use std::sync::Mutex;
 
 use proptest::prelude::*;
 
-#[allow(dead_code)]
 mod fuzz_support;
 
 use fuzz_support::seeds::{FIXED_SEED, date_number, regressions_file, run_with_seeds, seeds};

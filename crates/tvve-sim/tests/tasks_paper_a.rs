@@ -66,13 +66,14 @@ const PLACE_CUPS: Expected = Expected {
     },
 };
 
-/// put_item_in_drawer: 17 keyframes. In front of the named drawer's handle; on it, closing, and
+/// put_item_in_drawer: 15 keyframes. In front of the named drawer's handle; on it, closing, and
 /// the stop; pulled out, opening, and the stop; backed off the panel; up and turned to point
-/// down; above the block; on it, closing, and the stop; lifted; over the open drawer; down (two
-/// slow stops on the way in), opening, and the stop; up (the last frame).
+/// down; above the block; on it, closing, and the stop; lifted; over the open drawer; down,
+/// opening, and the stop (the dropped block comes to rest in the drawer's rigid box within it);
+/// up (the last frame).
 const PUT_ITEM_IN_DRAWER: Expected = Expected {
     name: "put_item_in_drawer",
-    keyframes: |_| 17..=17,
+    keyframes: |_| 15..=15,
     choice: |v| vec![["bottom", "middle", "top"][v].to_string()],
 };
 

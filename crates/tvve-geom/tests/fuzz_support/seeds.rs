@@ -136,6 +136,9 @@ pub fn run_with_seeds<S: Strategy>(
             rng_algorithm: RngAlgorithm::ChaCha,
             rng_seed: RngSeed::Fixed(seed),
             failure_persistence: Some(Box::new(FileFailurePersistence::Direct(path))),
+            // A shrinking budget of its own: proptest's default is four steps per case, so a
+            // replay with no new cases would report the failure unshrunk.
+            max_shrink_iters: 1 << 16,
             ..Config::default()
         });
         if let Err(e) = runner.run(strategy, &check) {

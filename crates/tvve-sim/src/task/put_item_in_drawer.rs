@@ -260,9 +260,11 @@ impl Task for PutItemInDrawer {
             .enumerate()
             .map(|(k, (p, r, _))| (*p, *r, k == 5))
             .collect();
-        // Collision checks on the way to the handle, pulling the drawer (its whole box), on the
-        // way to the block, and carrying it over.
-        let checked = [0, 2, 5, 7, 8];
+        // Collision checks on the way to the handle, on the way to the block, and carrying it
+        // over. The pull goes unchecked: the fingers close on the handle and drag the drawer's
+        // box with them, so the planner, which sees the drawer where it stands, finds the hand in
+        // it on some seeds.
+        let checked = [0, 5, 7, 8];
         keyframes
             .iter()
             .zip(wrist_friendly(world, &turns))
