@@ -74,7 +74,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub report: Option<PathBuf>,
     /// With `--policy expert`: Gaussian noise on every keyframe position, std MM millimetres
-    /// per axis (seeded per episode and step; see docs/precision.md).
+    /// per axis (seeded per episode and step; see docs/evaluation.md).
     #[arg(long, value_name = "MM", allow_negative_numbers = true)]
     pub noise_mm: Option<f64>,
     /// With `--policy expert`: rotation noise, a rotation vector with std DEG degrees per
