@@ -8,6 +8,8 @@
 //! `latest` pointing at a complete one.
 //! With validation, `RUN/checkpoints/stageS-best/` holds the checkpoint with the best held-out
 //! metrics so far (its `validation.json` says which) and `RUN/checkpoints/best` names it.
+//! [`prune`] keeps the newest few step checkpoints of a stage, so that a long run does not fill
+//! the disk (an 18-task `quick` run of 18,000 steps would otherwise keep 90 of 48 MB).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -163,6 +165,54 @@ pub fn save(
     Ok(dir)
 }
 
+/// Step checkpoints a stage keeps by default ([`prune`]): enough to step back from a bad last
+/// one, and each stage's last one, which the next stage starts from, is always among them.
+pub const DEFAULT_KEEP: usize = 3;
+
+/// Deletes stage `stage`'s step checkpoints (`stageS-step-N/`) but the newest `keep` by step;
+/// `keep` 0 keeps all. The one `checkpoints/latest` names is never deleted, whatever its step
+/// (call this after [`save`] has pointed `latest` at the new one), nor are other stages' or the
+/// best checkpoints (`stageS-best/` is no step folder). Returns the folders removed, oldest
+/// first.
+pub fn prune(run: &Path, stage: u8, keep: usize) -> Result<Vec<PathBuf>, RunError> {
+    if keep == 0 {
+        return Ok(Vec::new());
+    }
+    let root = run.join("checkpoints");
+    let latest = match fs::read(root.join("latest")) {
+        Ok(bytes) => Some(String::from_utf8_lossy(&bytes).trim().to_owned()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(RunError::io(&root.join("latest"), e)),
+    };
+    let prefix = format!("stage{stage}-step-");
+    let mut steps: Vec<(usize, String)> = Vec::new();
+    for entry in fs::read_dir(&root).map_err(|e| RunError::io(&root, e))? {
+        let entry = entry.map_err(|e| RunError::io(&root, e))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let step = name
+            .strip_prefix(&prefix)
+            .filter(|digits| !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()))
+            .and_then(|digits| digits.parse().ok());
+        if let Some(step) = step
+            && entry.path().is_dir()
+        {
+            steps.push((step, name));
+        }
+    }
+    steps.sort();
+    let old = steps.len().saturating_sub(keep);
+    let mut removed = Vec::new();
+    for (_, name) in steps.into_iter().take(old) {
+        if latest.as_deref() == Some(name.as_str()) {
+            continue;
+        }
+        let dir = root.join(&name);
+        fs::remove_dir_all(&dir).map_err(|e| RunError::io(&dir, e))?;
+        removed.push(dir);
+    }
+    Ok(removed)
+}
+
 /// Writes the stage's best-so-far checkpoint (replacing the previous best) with its
 /// validation metrics (training's held-out errors, as `validation.json`), then points `best`
 /// at it. `latest` is left alone.
@@ -300,6 +350,84 @@ mod tests {
         fs::create_dir_all(&b).unwrap();
         fs::write(b.join("model.safetensors"), b"partial").unwrap();
         assert_eq!(latest(&run).unwrap(), Some(a));
+        fs::remove_dir_all(&run).unwrap();
+    }
+
+    /// A run folder with step checkpoints `steps` of `stage` (files "x"), a best folder, and
+    /// `latest` naming `latest_step`.
+    fn fake_run(name: &str, stage: u8, steps: &[usize], latest_step: usize) -> PathBuf {
+        let run = std::env::temp_dir().join(format!("tvve-prune-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&run);
+        for &step in steps {
+            let dir = step_dir(&run, stage, step);
+            fs::create_dir_all(&dir).unwrap();
+            for f in CHECKPOINT_FILES {
+                fs::write(dir.join(f), b"x").unwrap();
+            }
+        }
+        fs::create_dir_all(run.join("checkpoints/stage1-best")).unwrap();
+        let latest = format!("stage{stage}-step-{latest_step:08}");
+        write_atomic(&run.join("checkpoints/latest"), latest.as_bytes()).unwrap();
+        run
+    }
+
+    fn names(run: &Path) -> Vec<String> {
+        let mut names: Vec<String> = fs::read_dir(run.join("checkpoints"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    #[test]
+    fn prune_keeps_the_newest_of_the_stage_by_step_and_what_is_pointed_to() {
+        // Steps out of name order (100 sorts before 20 as text) and a stage-2 folder.
+        let run = fake_run("newest", 1, &[5, 20, 100, 40, 60], 100);
+        fs::create_dir_all(step_dir(&run, 2, 1)).unwrap();
+        let removed = prune(&run, 1, 2).unwrap();
+        assert_eq!(
+            removed,
+            vec![
+                step_dir(&run, 1, 5),
+                step_dir(&run, 1, 20),
+                step_dir(&run, 1, 40)
+            ]
+        );
+        assert_eq!(
+            names(&run),
+            [
+                "latest",
+                "stage1-best",
+                "stage1-step-00000060",
+                "stage1-step-00000100",
+                "stage2-step-00000001"
+            ]
+        );
+        assert_eq!(latest(&run).unwrap(), Some(step_dir(&run, 1, 100)));
+        // Nothing more to do; 0 keeps all.
+        assert!(prune(&run, 1, 2).unwrap().is_empty());
+        assert!(prune(&run, 1, 0).unwrap().is_empty());
+        fs::remove_dir_all(&run).unwrap();
+    }
+
+    #[test]
+    fn prune_never_deletes_the_checkpoint_latest_names() {
+        // `latest` names an older step than the newest folder (a crash left step 30 half
+        // written): keeping one keeps both, the newest by step and the one latest names.
+        let run = fake_run("pointed", 3, &[10, 20, 30], 20);
+        fs::remove_file(step_dir(&run, 3, 30).join("state.json")).unwrap();
+        prune(&run, 3, 1).unwrap();
+        assert_eq!(
+            names(&run),
+            [
+                "latest",
+                "stage1-best",
+                "stage3-step-00000020",
+                "stage3-step-00000030"
+            ]
+        );
+        assert_eq!(latest(&run).unwrap(), Some(step_dir(&run, 3, 20)));
         fs::remove_dir_all(&run).unwrap();
     }
 }

@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 
 use tvve_model::pipeline::Tvve;
 use tvve_run::checkpoint;
-pub use tvve_run::checkpoint::{CHECKPOINT_FILES, TrainState, parameter_values, step_dir};
+pub use tvve_run::checkpoint::{
+    CHECKPOINT_FILES, DEFAULT_KEEP, TrainState, parameter_values, step_dir,
+};
 
 use crate::TrainError;
 
@@ -19,6 +21,12 @@ pub fn save(
     state: &TrainState,
 ) -> Result<PathBuf, TrainError> {
     Ok(checkpoint::save(run, model, optimizer, state)?)
+}
+
+/// [`tvve_run::checkpoint::prune`]: deletes a stage's step checkpoints but the newest `keep`
+/// (0 keeps all) and the one `latest` names.
+pub fn prune(run: &Path, stage: u8, keep: usize) -> Result<Vec<PathBuf>, TrainError> {
+    Ok(checkpoint::prune(run, stage, keep)?)
 }
 
 /// [`tvve_run::checkpoint::latest`]: the newest complete checkpoint of a run, if any.

@@ -94,6 +94,9 @@ pub struct TrainRequest {
     pub micro_batches: usize,
     /// Continue the first stage from the run's latest checkpoint.
     pub resume: bool,
+    /// Step checkpoints each stage keeps on disk, the newest ones (0 keeps all; see
+    /// [`tvve_run::checkpoint::prune`]).
+    pub keep_checkpoints: usize,
     /// The device the model trains on (autodiff is added here).
     pub device: Device,
 }
@@ -304,6 +307,7 @@ fn supervised(
         lr: request.lr.unwrap_or(defaults.lr),
         seed: request.seed,
         checkpoint_every: plan.checkpoint_every,
+        keep_checkpoints: request.keep_checkpoints,
         augment: request.augment,
         validation,
         micro_batches: request.micro_batches,
@@ -349,6 +353,7 @@ fn ppo(
         lr: request.lr.unwrap_or(official.lr),
         seed: request.seed,
         checkpoint_every: plan.checkpoint_every,
+        keep_checkpoints: request.keep_checkpoints,
         augment: request.augment,
         ..official
     };

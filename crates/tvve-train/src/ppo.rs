@@ -56,6 +56,8 @@ pub struct PpoOptions {
     pub bounds: SceneBounds,
     /// Checkpoint every this many rounds (and at the end).
     pub checkpoint_every: usize,
+    /// Stage-2 checkpoints kept on disk, the newest ones (0 keeps all).
+    pub keep_checkpoints: usize,
 }
 
 impl PpoOptions {
@@ -76,6 +78,7 @@ impl PpoOptions {
             augment: true,
             bounds: SceneBounds::RLBENCH,
             checkpoint_every: 100,
+            keep_checkpoints: checkpoint::DEFAULT_KEEP,
         }
     }
 }
@@ -286,6 +289,7 @@ pub fn train_ppo(
                 total_steps: options.rounds,
             };
             last = Some(checkpoint::save(run, &model, &bytes[..], &state)?);
+            checkpoint::prune(run, 2, options.keep_checkpoints)?;
         }
     }
     Ok((model, last.expect("at least one round ran")))

@@ -62,6 +62,9 @@ pub struct TrainOptions {
     pub seed: u64,
     /// Checkpoint every this many steps (and at the end).
     pub checkpoint_every: usize,
+    /// Step checkpoints of this stage kept on disk, the newest ones (0 keeps all; the best
+    /// checkpoint is kept apart). [`checkpoint::DEFAULT_KEEP`] by default.
+    pub keep_checkpoints: usize,
     /// SE(3) + rgb augmentation.
     pub augment: bool,
     /// Scene bounds.
@@ -99,6 +102,7 @@ impl TrainOptions {
             weight_decay: 1e-4,
             seed: 0,
             checkpoint_every: 500,
+            keep_checkpoints: checkpoint::DEFAULT_KEEP,
             augment: true,
             bounds: SceneBounds::RLBENCH,
             stop_at: None,
@@ -350,6 +354,7 @@ fn train_on_pool(
             }
             if done % options.checkpoint_every.max(1) == 0 || done == end {
                 last = Some(checkpoint::save(run, &model, &bytes[..], &state)?);
+                checkpoint::prune(run, stage, options.keep_checkpoints)?;
             }
         }
     }

@@ -66,6 +66,7 @@ fn request(data: &Path, out: &Path, stages: Vec<StagePlan>) -> TrainRequest {
         augment: true,
         micro_batches: 1,
         resume: false,
+        keep_checkpoints: 0,
         device: Device::flex(),
     }
 }

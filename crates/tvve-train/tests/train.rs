@@ -1,5 +1,6 @@
 //! Stage-1 training on generated samples: the loss falls, and an interrupted run resumed from
-//! its checkpoint ends with exactly the weights of an uninterrupted one.
+//! its checkpoint ends with exactly the weights of an uninterrupted one, whether or not older
+//! checkpoints were deleted on the way.
 
 mod common;
 
@@ -28,20 +29,28 @@ fn resume_continues_exactly() {
     let config = tiny();
     let data = dataset();
     let straight = temp_run("straight");
+    let keep_all = TrainOptions {
+        keep_checkpoints: 0,
+        ..options(20)
+    };
     let (a, _) = train_supervised(
         &straight,
         &config,
         &data,
         fresh(&config, &data),
-        &options(20),
+        &keep_all,
         false,
         |_| {},
     )
     .unwrap();
     let broken = temp_run("broken");
+    let keep_one = TrainOptions {
+        keep_checkpoints: 1,
+        ..options(20)
+    };
     let interrupted = TrainOptions {
         stop_at: Some(10),
-        ..options(20)
+        ..keep_one.clone()
     };
     train_supervised(
         &broken,
@@ -59,7 +68,7 @@ fn resume_continues_exactly() {
         &config,
         &data,
         fresh(&config, &data),
-        &options(20),
+        &keep_one,
         true,
         |_| {},
     )
@@ -69,6 +78,20 @@ fn resume_continues_exactly() {
         parameter_values(&a) == parameter_values(&b),
         "resumed weights differ"
     );
+    let steps_kept = |run: &std::path::Path| {
+        let mut names: Vec<String> = std::fs::read_dir(run.join("checkpoints"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains("-step-"))
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(
+        steps_kept(&straight),
+        [5, 10, 15, 20].map(|s| format!("stage1-step-{s:08}"))
+    );
+    assert_eq!(steps_kept(&broken), ["stage1-step-00000020"]);
     let lines = std::fs::read_to_string(broken.join("metrics.jsonl")).unwrap();
     assert_eq!(lines.lines().count(), 20);
     for d in [straight, broken] {

@@ -230,6 +230,7 @@ pub fn run_quickstart(
         augment: true,
         micro_batches: plan.micro_batches,
         resume: false,
+        keep_checkpoints: tvve_run::checkpoint::DEFAULT_KEEP,
         device: plan.device.clone(),
     };
     progress(QuickstartProgress::TrainingPlanned(&request));

@@ -49,6 +49,11 @@ pub struct TrainArgs {
     /// Checkpoint every N steps (and at the end).
     #[arg(long, default_value_t = 200)]
     pub checkpoint_every: usize,
+    /// Keep the newest N step checkpoints of each stage and delete older ones (0 keeps all).
+    /// The best checkpoint by validation and the one `latest` names are always kept, so
+    /// --resume and `--checkpoint best` work whatever N is.
+    #[arg(long, value_name = "N", default_value_t = tvve_run::checkpoint::DEFAULT_KEEP)]
+    pub keep_checkpoints: usize,
     /// Turn off SE(3) and rgb augmentation.
     #[arg(long)]
     pub no_augment: bool,
@@ -143,6 +148,7 @@ pub fn request(args: &TrainArgs) -> Result<TrainRequest> {
         augment: !args.no_augment,
         micro_batches: args.micro.micro_batches,
         resume: args.resume,
+        keep_checkpoints: args.keep_checkpoints,
         device: args.device.burn_device()?,
     })
 }
