@@ -7,6 +7,7 @@
 //!   optimizer state, `state.json`), the `latest` and `best` pointers, and resume discovery;
 //! - [`trained`]: a run folder loaded as a policy ([`TrainedRun`]) and a live observation
 //!   turned into the model's inputs exactly as training built them;
+//! - [`export`]: one checkpoint's weights with the run files, for sharing (`tvve run export`);
 //! - [`atomic`]: every file here is written to a temporary name and renamed into place.
 //!
 //! It does not train (tvve-train), evaluate (tvve-eval) or serve (tvve-serve), and it picks no
@@ -17,6 +18,7 @@
 pub mod atomic;
 pub mod checkpoint;
 mod error;
+pub mod export;
 pub mod folder;
 pub mod trained;
 

@@ -14,6 +14,7 @@ use tvve_model::text::Vocabulary;
 
 use crate::checkpoint;
 use crate::error::RunError;
+use crate::export;
 use crate::folder::read_run_files;
 
 /// Which checkpoint of a run to load.
@@ -51,7 +52,7 @@ pub struct TrainedRun {
     pub vocabulary: Vocabulary,
     /// Task names; a task's index is its position here.
     pub tasks: Vec<String>,
-    /// The checkpoint folder the weights came from.
+    /// The checkpoint folder the weights came from (an exported run: its own folder).
     pub checkpoint: PathBuf,
     /// The model (on an inference device, no autodiff).
     pub model: Tvve,
@@ -83,6 +84,9 @@ impl TrainedRun {
             return Err(missing("config.toml"));
         }
         let (config, vocabulary, tasks) = read_run_files(dir)?;
+        if export::is_exported(dir) {
+            return Self::load_exported(dir, device, choice, config, vocabulary, tasks);
+        }
         let checkpoint = match choice {
             CheckpointChoice::Latest => {
                 checkpoint::latest(dir)?.ok_or_else(|| missing("checkpoints/latest"))?
@@ -101,6 +105,41 @@ impl TrainedRun {
             vocabulary,
             tasks,
             checkpoint,
+            model,
+        })
+    }
+
+    /// An exported run ([`crate::export`]): its one set of weights, from `model.safetensors`.
+    fn load_exported(
+        dir: &Path,
+        device: &Device,
+        choice: CheckpointChoice,
+        config: ModelConfig,
+        vocabulary: Vocabulary,
+        tasks: Vec<String>,
+    ) -> Result<Self, RunError> {
+        if choice == CheckpointChoice::Best {
+            let info = export::read_export_info(dir)?;
+            return Err(RunError::Option {
+                option: "--checkpoint".into(),
+                message: format!(
+                    "`best`: {} is an exported run with one checkpoint ({} of {}); use latest",
+                    dir.display(),
+                    info.checkpoint,
+                    info.source_run
+                ),
+            });
+        }
+        let path = dir.join(export::WEIGHTS_FILE);
+        let bytes = std::fs::read(&path).map_err(|e| RunError::io(&path, e))?;
+        let mut model = Tvve::new(&config, vocabulary.len(), device);
+        checkpoint::load_model_bytes(&mut model, bytes, &path)?;
+        Ok(TrainedRun {
+            dir: dir.to_path_buf(),
+            config,
+            vocabulary,
+            tasks,
+            checkpoint: dir.to_path_buf(),
             model,
         })
     }

@@ -10,6 +10,7 @@ use crate::commands::eval::EvalArgs;
 use crate::commands::plot::PlotArgs;
 use crate::commands::quickstart::QuickstartArgs;
 use crate::commands::render::RenderArgs;
+use crate::commands::runs::RunCommand;
 use crate::commands::serve::ServeArgs;
 use crate::commands::sim::SimCommand;
 use crate::commands::train::TrainArgs;
@@ -41,9 +42,13 @@ pub enum Command {
     #[command(subcommand)]
     Sim(SimCommand),
     /// Train TVVE on RLBench-format demos: stage 1 (fixed views), stage 2 (PPO on MVEP in the
-    /// pseudo-environment) or stage 3 (fine-tune with MVEP's views, MVEP frozen). RUN receives config.toml, vocabulary.json, checkpoints and
-    /// metrics.jsonl; `--resume` continues from RUN's latest checkpoint exactly.
+    /// pseudo-environment) or stage 3 (fine-tune with MVEP's views, MVEP frozen). RUN receives
+    /// config.toml, vocabulary.json, checkpoints and metrics.jsonl; `--resume` continues from
+    /// RUN's latest checkpoint exactly.
     Train(TrainArgs),
+    /// A trained run folder itself: `export` one checkpoint's weights for sharing.
+    #[command(subcommand)]
+    Run(RunCommand),
     /// Draw a run's SVG plots from its metrics.jsonl: losses.svg, rewards.svg (stage 2),
     /// validation.svg and routing.svg (task x expert usage). `tvve train` draws them at the end
     /// too.
@@ -75,6 +80,7 @@ impl Command {
             Command::Data(command) => command.run(),
             Command::Sim(command) => command.run(),
             Command::Train(args) => train::run(args),
+            Command::Run(command) => command.run(),
             Command::Plot(args) => plot::run(args),
             Command::Eval(args) => eval::run(args),
             Command::Quickstart(args) => quickstart::run(args),

@@ -1,6 +1,7 @@
 //! The quickstart's path at smoke size, through the binary: `sim gen` -> `train` (all stages,
-//! `tiny` config) -> `eval` (JSON) -> `viz` (PNGs and actions), and `--rerun` on both: a Rerun
-//! file with the `rerun` feature, an error that says how to get it without.
+//! `tiny` config) -> `eval` (JSON) -> `run export` (evaluated again, the same results) -> `viz`
+//! (PNGs and actions), and `--rerun` on both: a Rerun file with the `rerun` feature, an error
+//! that says how to get it without.
 
 mod common;
 
@@ -46,6 +47,43 @@ fn demos_train_eval_viz() {
     assert_eq!(doc["views"], "learned");
     assert_eq!(doc["compare"][1]["report"]["views"], "fixed");
     assert!(doc["latency_ms"]["mvt1"].as_f64().unwrap() > 0.0, "{out}");
+    // The run exported for sharing acts exactly as the run: the same episodes, the same results.
+    let exported = dir.join("exported");
+    let (ok, out, err) = tvve(&[
+        "run",
+        "export",
+        "--run",
+        &s(&run),
+        "--out",
+        &s(&exported),
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let info: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(info["stage"], 3, "{out}");
+    let (ok, out, err) = tvve(&[
+        "eval",
+        "--run",
+        &s(&exported),
+        "--episodes",
+        "1",
+        "--repeats",
+        "1",
+        "--views",
+        "learned,fixed",
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let again: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for key in ["tasks", "outcomes", "mean"] {
+        assert_eq!(again[key], doc[key], "{key}");
+    }
+    assert_eq!(
+        again["compare"][1]["report"]["tasks"],
+        doc["compare"][1]["report"]["tasks"]
+    );
+    let (ok, _, err) = tvve(&["run", "export", "--run", &s(&run), "--out", &s(&exported)]);
+    assert!(!ok && err.contains("not empty"), "{err}");
     let episode = data.join("reach_target/all_variations/episodes/episode0");
     let (ok, out, err) = tvve(&[
         "viz",

@@ -7,6 +7,7 @@ pub mod eval;
 pub mod plot;
 pub mod quickstart;
 pub mod render;
+pub mod runs;
 pub mod serve;
 pub mod sim;
 pub mod train;
