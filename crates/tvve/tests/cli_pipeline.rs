@@ -30,20 +30,25 @@ fn demos_train_eval_viz() {
         "2",
     ]);
     assert!(ok, "{err}");
-    let (ok, out, err) = tvve(&[
-        "eval",
-        "--run",
-        &s(&run),
-        "--episodes",
-        "1",
-        "--repeats",
-        "1",
-        "--views",
-        "learned,fixed",
-        "--json",
-    ]);
-    assert!(ok, "{err}");
-    let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // One episode per task, learned against fixed views, as JSON.
+    let eval_json = |run: &std::path::Path| {
+        let (ok, out, err) = tvve(&[
+            "eval",
+            "--run",
+            &s(run),
+            "--episodes",
+            "1",
+            "--repeats",
+            "1",
+            "--views",
+            "learned,fixed",
+            "--json",
+        ]);
+        assert!(ok, "{err}");
+        let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+        (doc, out)
+    };
+    let (doc, out) = eval_json(&run);
     assert_eq!(doc["views"], "learned");
     assert_eq!(doc["compare"][1]["report"]["views"], "fixed");
     assert!(doc["latency_ms"]["mvt1"].as_f64().unwrap() > 0.0, "{out}");
@@ -61,20 +66,7 @@ fn demos_train_eval_viz() {
     assert!(ok, "{err}");
     let info: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(info["stage"], 3, "{out}");
-    let (ok, out, err) = tvve(&[
-        "eval",
-        "--run",
-        &s(&exported),
-        "--episodes",
-        "1",
-        "--repeats",
-        "1",
-        "--views",
-        "learned,fixed",
-        "--json",
-    ]);
-    assert!(ok, "{err}");
-    let again: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let (again, _) = eval_json(&exported);
     for key in ["tasks", "outcomes", "mean"] {
         assert_eq!(again[key], doc[key], "{key}");
     }
