@@ -37,6 +37,31 @@ pub struct TrainState {
     pub total_steps: usize,
 }
 
+/// Which checkpoint of a run to load.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CheckpointChoice {
+    /// The newest (`checkpoints/latest`).
+    #[default]
+    Latest,
+    /// The best by held-out validation (`checkpoints/best`).
+    Best,
+}
+
+impl std::str::FromStr for CheckpointChoice {
+    type Err = RunError;
+
+    fn from_str(s: &str) -> Result<Self, RunError> {
+        match s {
+            "latest" => Ok(CheckpointChoice::Latest),
+            "best" => Ok(CheckpointChoice::Best),
+            other => Err(RunError::Option {
+                option: "--checkpoint".into(),
+                message: format!("`{other}`: expected latest or best"),
+            }),
+        }
+    }
+}
+
 /// The files of a complete checkpoint.
 pub const CHECKPOINT_FILES: [&str; 4] = [
     "model.safetensors",

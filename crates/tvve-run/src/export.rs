@@ -11,10 +11,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::atomic::write_atomic;
-use crate::checkpoint;
+use crate::checkpoint::{self, CheckpointChoice};
 use crate::error::RunError;
 use crate::folder::{read_run_files, write_run_files};
-use crate::trained::CheckpointChoice;
 
 /// The file that marks a folder as an exported run and names its source.
 pub const EXPORT_FILE: &str = "export.json";

@@ -23,5 +23,6 @@ pub mod folder;
 pub mod trained;
 
 pub use atomic::write_atomic;
+pub use checkpoint::CheckpointChoice;
 pub use error::RunError;
-pub use trained::{CheckpointChoice, GripperState, TrainedRun};
+pub use trained::{GripperState, TrainedRun};

@@ -12,35 +12,10 @@ use tvve_model::ModelConfig;
 use tvve_model::pipeline::{ActTrace, Action, Language, Observation, StepOptions, Tvve};
 use tvve_model::text::Vocabulary;
 
-use crate::checkpoint;
+use crate::checkpoint::{self, CheckpointChoice};
 use crate::error::RunError;
 use crate::export;
 use crate::folder::read_run_files;
-
-/// Which checkpoint of a run to load.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum CheckpointChoice {
-    /// The newest (`checkpoints/latest`).
-    #[default]
-    Latest,
-    /// The best by held-out validation (`checkpoints/best`).
-    Best,
-}
-
-impl std::str::FromStr for CheckpointChoice {
-    type Err = RunError;
-
-    fn from_str(s: &str) -> Result<Self, RunError> {
-        match s {
-            "latest" => Ok(CheckpointChoice::Latest),
-            "best" => Ok(CheckpointChoice::Best),
-            other => Err(RunError::Option {
-                option: "--checkpoint".into(),
-                message: format!("`{other}`: expected latest or best"),
-            }),
-        }
-    }
-}
 
 /// A run ready to act.
 pub struct TrainedRun {
