@@ -93,15 +93,20 @@ impl SimdLevel {
     }
 
     /// The level every dispatch of this process runs at, chosen on first use: the one
-    /// [`force_level`] set, else [`SimdLevel::from_env`]'s.
-    ///
-    /// # Panics
-    ///
-    /// On first use, if `TVVE_SIMD` names no level or one this CPU lacks (the message names the
-    /// variable and the value).
+    /// [`force_level`] set, else [`SimdLevel::from_env`]'s. A `TVVE_SIMD` that names no level,
+    /// or one this CPU lacks, is an outside value and never a crash deep inside a kernel: the
+    /// level is then the detected one, with a warning on stderr naming the variable and value.
+    /// Programs that should refuse it instead check [`SimdLevel::from_env`] first, as the
+    /// `tvve` command line does.
     #[inline]
     pub fn active() -> SimdLevel {
-        *ACTIVE.get_or_init(|| SimdLevel::from_env().unwrap_or_else(|e| panic!("{e}")))
+        *ACTIVE.get_or_init(|| {
+            SimdLevel::from_env().unwrap_or_else(|e| {
+                let detected = SimdLevel::detected();
+                eprintln!("warning: {e}; running at {detected}");
+                detected
+            })
+        })
     }
 }
 

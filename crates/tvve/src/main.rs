@@ -16,6 +16,11 @@ use clap::Parser;
 fn main() -> ExitCode {
     memory::keep_large_buffers();
     let cli = cli::Cli::parse();
+    // A bad TVVE_SIMD is refused here, before any kernel runs, rather than warned about there.
+    if let Err(e) = tvve_simd::SimdLevel::from_env() {
+        eprintln!("tvve: error: {e}");
+        return ExitCode::from(2);
+    }
     match cli.command.run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
