@@ -13,7 +13,7 @@
 /// `exp(x)` to about 2 ulp for `x` in [-87.3, 88.7], 0 below, `f32::MAX`-ish above: the
 /// Cephes single-precision polynomial after reducing `x = n ln 2 + r`, `|r| <= ln 2 / 2`.
 /// The polynomial and the reduction are fused multiply-adds (`mul_add`): one instruction each
-/// on the AVX2+FMA path, and the same single rounding in the portable one (which computes
+/// on the AVX2 and AVX-512 paths, and the same single rounding in the portable one (which computes
 /// them exactly in software), so both paths still agree bit for bit.
 #[inline(always)]
 pub fn exp_f32(x: f32) -> f32 {
@@ -75,7 +75,7 @@ impl ExpScratch {
 
 /// `row[i] <- exp_f32(row[i] - shift) * factor` (bit for bit; `factor = 1` leaves the
 /// exponentials as they are), in two passes per chunk of [`CHUNK`] values: see the module
-/// comment. `#[inline(always)]` so that it compiles inside each caller's AVX2 path.
+/// comment. `#[inline(always)]` so that it compiles inside each caller's SIMD paths.
 #[inline(always)]
 pub fn exp_in_place(row: &mut [f32], shift: f32, factor: f32, scratch: &mut ExpScratch) {
     for chunk in row.chunks_mut(CHUNK) {

@@ -26,8 +26,8 @@
 //! from inside it.
 //!
 //! The vectorised loops are compiled at every SIMD level and run at `tvve_simd`'s active one
-//! (`TVVE_SIMD=portable` forces the portable path; the matrix products are `gemm`'s, which
-//! chooses its own instructions).
+//! (`TVVE_SIMD=portable|avx2|avx512` forces one; the matrix products are `gemm`'s, which
+//! chooses its own instructions: AVX-512 where the CPU has avx512f).
 //!
 //! Here: the [`FusedOps`] trait and the tensor-level functions. Its implementations live beside
 //! it: `flex` (the kernels), `autodiff` (the backward nodes), `decomposed` (the standard-op

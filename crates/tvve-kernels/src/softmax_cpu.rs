@@ -2,7 +2,7 @@
 //! group with a vectorisable exponential. burn-flex's own fused softmax calls the scalar libm
 //! `expf` per element (its comment: macerator has no SIMD exp), which left the exponentials at
 //! ~6 % of a `small` training step; here `exp` is a branch-free polynomial that the compiler
-//! vectorises (AVX2 where the CPU has it, chosen at run time as in `tvve-render`), over each
+//! vectorises (AVX-512 or AVX2 where the CPU has it, chosen at run time as in `tvve-render`), over each
 //! row in two passes ([`super::exp`]).
 //!
 //! A tensor is seen as `[outer, len, inner]` around the softmax axis (`len` long): with

@@ -1,6 +1,6 @@
 //! The kernels' equivalence tests at the portable SIMD level, whatever the CPU has: the
-//! plain-Rust path that hosts without AVX2 run, checked on every host (with `at_detected_level`
-//! the two levels of an AVX2 host are both tested).
+//! plain-Rust path that hosts without AVX2 run, checked on every host (`at_avx2_level` and
+//! `at_avx512_level` test the wider levels where the CPU has them).
 
 mod equivalence;
 

@@ -3,10 +3,13 @@
 //! `tvve-render` all ask [`SimdLevel::active`], so one switch moves all of them.
 //!
 //! The level is the best the CPU has ([`SimdLevel::detected`]) unless the environment variable
-//! `TVVE_SIMD` names one (`portable`, `avx2`; `auto` or unset = detected), or a test chose one
-//! with [`force_level`] before the first dispatch. Every level gives the same results: Rust never
-//! contracts `a * b + c` into an FMA by itself, so wider features only widen the vectors; the
-//! switch exists to test and time the portable path on hosts that have wider ones.
+//! `TVVE_SIMD` names one (`portable`, `avx2`, `avx512`; `auto` or unset = detected), or a test
+//! chose one with [`force_level`] before the first dispatch. Every level gives the same results:
+//! Rust never contracts `a * b + c` into an FMA by itself, so wider features only widen the
+//! vectors; the switch exists to test and time the narrower paths on hosts that have wider ones.
+//!
+//! The matrix products are `gemm`'s, which chooses its own kernel at run time (AVX-512 where the
+//! CPU has `avx512f`, else AVX2 + FMA) and does not follow this switch.
 //!
 //! [`simd_dispatched!`] defines a function whose body is compiled once per level and runs the
 //! version of the active level. It has no dependencies so that crates without burn (geometry,
@@ -28,26 +31,36 @@ pub enum SimdLevel {
     Portable,
     /// x86-64 with AVX2 and FMA (256-bit vectors of eight f32).
     Avx2,
+    /// x86-64-v4: AVX-512 F, BW, DQ and VL on top of AVX2 and FMA (512-bit vectors of sixteen
+    /// f32, and mask registers for the compares).
+    Avx512,
 }
+
 
 impl SimdLevel {
     /// Every level, narrowest first.
-    pub const ALL: [SimdLevel; 2] = [SimdLevel::Portable, SimdLevel::Avx2];
+    pub const ALL: [SimdLevel; 3] = [SimdLevel::Portable, SimdLevel::Avx2, SimdLevel::Avx512];
 
     /// The name `TVVE_SIMD` takes for this level.
     pub fn name(self) -> &'static str {
         match self {
             SimdLevel::Portable => "portable",
             SimdLevel::Avx2 => "avx2",
+            SimdLevel::Avx512 => "avx512",
         }
     }
 
     /// The best level this CPU has (detected once; the standard library caches the CPUID).
     pub fn detected() -> SimdLevel {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
-            return SimdLevel::Avx2;
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") && has!("fma") {
+                if has!("avx512f") && has!("avx512bw") && has!("avx512dq") && has!("avx512vl") {
+                    return SimdLevel::Avx512;
+                }
+                return SimdLevel::Avx2;
+            }
         }
         SimdLevel::Portable
     }
@@ -189,8 +202,9 @@ pub fn force_level(level: SimdLevel) -> Result<(), SimdLevelError> {
 
 /// Defines a function whose body is compiled at every [`SimdLevel`] and that runs the version
 /// of [`SimdLevel::active`]. Callees of the body must be `#[inline(always)]` to be compiled
-/// with the level's features. The second form, `fn name / portable_name(..)`, also defines the
-/// portable version alone as a private function of its own (for tests that compare the two).
+/// with the level's features. The second form, `fn name / name_at(..)`, also defines
+/// `unsafe fn name_at(level, ..)`, which runs the version of a given level (for tests that
+/// compare the levels); the caller must make sure the CPU has that level.
 ///
 /// Results are the same at every level: Rust never contracts `a * b + c` into an FMA by itself,
 /// so the features only widen the vectors.
@@ -200,30 +214,43 @@ macro_rules! simd_dispatched {
         $(#[$meta])*
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             $crate::simd_dispatched! {
-                fn dispatched / portable($($arg: $ty),*) $(-> $ret)? $body
+                fn dispatched / dispatched_at($($arg: $ty),*) $(-> $ret)? $body
             }
             dispatched($($arg),*)
         }
     };
-    ($(#[$meta:meta])* $vis:vis fn $name:ident / $portable:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+    ($(#[$meta:meta])* $vis:vis fn $name:ident / $at:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$meta])*
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            // SAFETY: a level is only ever active where the CPU has its features
+            // (`SimdLevel::parse` and `force_level` refuse the others).
+            unsafe { $at($crate::SimdLevel::active(), $($arg),*) }
+        }
+
+        /// The version of `level`, which the CPU must have.
+        #[inline(always)]
+        unsafe fn $at(level: $crate::SimdLevel, $($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            fn portable($($arg: $ty),*) $(-> $ret)? $body
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2,fma")]
             fn on_avx2($($arg: $ty),*) $(-> $ret)? {
-                $portable($($arg),*)
+                portable($($arg),*)
             }
             #[cfg(target_arch = "x86_64")]
-            if $crate::SimdLevel::active() >= $crate::SimdLevel::Avx2 {
-                // SAFETY: a level is only ever active where the CPU has its features
-                // (`SimdLevel::parse` and `force_level` refuse the others).
-                return unsafe { on_avx2($($arg),*) };
+            #[target_feature(enable = "avx2,fma,avx512f,avx512bw,avx512dq,avx512vl")]
+            fn on_avx512($($arg: $ty),*) $(-> $ret)? {
+                portable($($arg),*)
             }
-            $portable($($arg),*)
+            // SAFETY (both calls): the caller's promise that the CPU has `level`.
+            match level {
+                #[cfg(target_arch = "x86_64")]
+                $crate::SimdLevel::Avx512 => unsafe { on_avx512($($arg),*) },
+                #[cfg(target_arch = "x86_64")]
+                $crate::SimdLevel::Avx2 => unsafe { on_avx2($($arg),*) },
+                _ => portable($($arg),*),
+            }
         }
-
-        #[inline(always)]
-        fn $portable($($arg: $ty),*) $(-> $ret)? $body
     };
 }
 
@@ -272,7 +299,7 @@ mod tests {
 
     simd_dispatched! {
         /// A dispatched sum, to check that the macro's versions agree.
-        fn dispatched_sum / portable_sum(xs: &[f32]) -> f32 {
+        fn dispatched_sum / dispatched_sum_at(xs: &[f32]) -> f32 {
             xs.iter().sum()
         }
     }
@@ -293,6 +320,10 @@ mod tests {
             );
         }
         let xs: Vec<f32> = (0..37).map(|i| i as f32 * 0.37).collect();
-        assert_eq!(dispatched_sum(&xs).to_bits(), portable_sum(&xs).to_bits());
+        for level in SimdLevel::available() {
+            // SAFETY: `available` lists only levels this CPU has.
+            let sum = unsafe { dispatched_sum_at(level, &xs) };
+            assert_eq!(dispatched_sum(&xs).to_bits(), sum.to_bits(), "{level}");
+        }
     }
 }

@@ -60,8 +60,9 @@ fn linear_picks(xyz: &[[f32; 3]], first: usize, take: usize, n: usize) -> Vec<us
 
 /// Lowers each point's squared distance to the chosen set with the new pick `c`, and returns the
 /// index of the largest distance (the lowest index among equals, so picks are deterministic).
-/// With AVX2 this is one pass of eight points per instruction, [`shrink_avx2`]; both paths give
-/// the same picks (same arithmetic, no FMA; a property test holds them to the scalar loop).
+/// With AVX2 this is one pass of eight points per instruction, [`shrink_avx2`], with AVX-512
+/// sixteen, [`shrink_avx512`]; every path gives the same picks (same arithmetic, no FMA; a
+/// property test holds them to the scalar loop).
 fn shrink_and_find_farthest(
     xs: &[f32],
     ys: &[f32],
@@ -69,10 +70,13 @@ fn shrink_and_find_farthest(
     c: [f32; 3],
     dist: &mut [f32],
 ) -> usize {
+    use tvve_simd::SimdLevel;
+    // SAFETY (both calls): the active level is at most the CPU's, so the CPU has its features.
     #[cfg(target_arch = "x86_64")]
-    if tvve_simd::SimdLevel::active() >= tvve_simd::SimdLevel::Avx2 {
-        // SAFETY: the active level is at most the CPU's, so the CPU supports AVX2.
-        return unsafe { shrink_avx2(xs, ys, zs, c, dist) };
+    match SimdLevel::active() {
+        SimdLevel::Avx512 => return unsafe { shrink_avx512(xs, ys, zs, c, dist) },
+        SimdLevel::Avx2 => return unsafe { shrink_avx2(xs, ys, zs, c, dist) },
+        SimdLevel::Portable => {}
     }
     shrink_tail(xs, ys, zs, c, dist, 0, (f32::NEG_INFINITY, 0))
 }
@@ -150,6 +154,61 @@ fn shrink_avx2(xs: &[f32], ys: &[f32], zs: &[f32], c: [f32; 3], dist: &mut [f32]
     unsafe {
         _mm256_storeu_ps(lane_best.as_mut_ptr(), best);
         _mm256_storeu_si256(lane_block.as_mut_ptr().cast(), block_of_best);
+    }
+    let mut far = (f32::NEG_INFINITY, 0usize);
+    for j in 0..LANES {
+        let i = lane_block[j] as usize * LANES + j;
+        if lane_best[j] > far.0 || (lane_best[j] == far.0 && i < far.1) {
+            far = (lane_best[j], i);
+        }
+    }
+    shrink_tail(xs, ys, zs, c, dist, body, far)
+}
+
+/// [`shrink_and_find_farthest`] on AVX-512: [`shrink_avx2`]'s pass with sixteen lanes, the
+/// compares in mask registers. `_mm512_min_ps` is `minps` lane by lane, as in AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f,avx512bw,avx512dq,avx512vl")]
+fn shrink_avx512(xs: &[f32], ys: &[f32], zs: &[f32], c: [f32; 3], dist: &mut [f32]) -> usize {
+    use std::arch::x86_64::*;
+    const LANES: usize = 16;
+    let m = dist.len();
+    assert!(xs.len() == m && ys.len() == m && zs.len() == m);
+    let body = m / LANES * LANES;
+    let (cx, cy, cz) = (
+        _mm512_set1_ps(c[0]),
+        _mm512_set1_ps(c[1]),
+        _mm512_set1_ps(c[2]),
+    );
+    let mut best = _mm512_set1_ps(f32::NEG_INFINITY);
+    let mut block_of_best = _mm512_setzero_si512();
+    let mut block = _mm512_setzero_si512();
+    let one = _mm512_set1_epi32(1);
+    for i in (0..body).step_by(LANES) {
+        // SAFETY: i + LANES <= body <= m, the length of all four slices (asserted above).
+        let v = unsafe {
+            let dx = _mm512_sub_ps(_mm512_loadu_ps(xs.as_ptr().add(i)), cx);
+            let dy = _mm512_sub_ps(_mm512_loadu_ps(ys.as_ptr().add(i)), cy);
+            let dz = _mm512_sub_ps(_mm512_loadu_ps(zs.as_ptr().add(i)), cz);
+            let d2 = _mm512_add_ps(
+                _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
+                _mm512_mul_ps(dz, dz),
+            );
+            let v = _mm512_min_ps(d2, _mm512_loadu_ps(dist.as_ptr().add(i)));
+            _mm512_storeu_ps(dist.as_mut_ptr().add(i), v);
+            v
+        };
+        let farther = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(v, best);
+        best = _mm512_mask_blend_ps(farther, best, v);
+        block_of_best = _mm512_mask_blend_epi32(farther, block_of_best, block);
+        block = _mm512_add_epi32(block, one);
+    }
+    let mut lane_best = [0f32; LANES];
+    let mut lane_block = [0u32; LANES];
+    // SAFETY: both arrays hold exactly one 512-bit register.
+    unsafe {
+        _mm512_storeu_ps(lane_best.as_mut_ptr(), best);
+        _mm512_storeu_si512(lane_block.as_mut_ptr().cast(), block_of_best);
     }
     let mut far = (f32::NEG_INFINITY, 0usize);
     for j in 0..LANES {

@@ -19,8 +19,12 @@
 /// the arg-max over blocks stay a small part of a pick.
 const BLOCK: usize = 32;
 
-/// Vector lanes the lane-wise loops are written for (AVX2's eight f32).
+/// Vector lanes the portable and AVX2 lane-wise loops are written for (AVX2's eight f32).
 const LANES: usize = 8;
+
+/// Lanes of the widest path (AVX-512's sixteen f32): the blocks are padded to a multiple of it,
+/// which is also a multiple of [`LANES`].
+const WIDEST: usize = 16;
 
 /// Grid cells per axis of the Z-order sort, as bits (32 cells).
 const GRID_BITS: u32 = 5;
@@ -71,7 +75,7 @@ impl Blocks {
         let mut index = z_order(xyz);
         let blocks = index.len().div_ceil(BLOCK);
         let padded = blocks * BLOCK;
-        let count = blocks.next_multiple_of(LANES);
+        let count = blocks.next_multiple_of(WIDEST);
         let coord = |a: usize| {
             let mut v: Vec<f32> = index.iter().map(|&i| xyz[i as usize][a]).collect();
             v.resize(padded, 0.0);
@@ -152,13 +156,17 @@ fn larger(a: f32, b: f32) -> f32 {
 
 /// Lowers the distances to the chosen set with the new pick `c` in every block that the pick
 /// can reach, and returns the input index of the farthest point (the lowest among equals).
-/// With AVX2 this is [`avx2::shrink_blocks`], which gives the same values (the same operations
-/// lane by lane; a property test holds both to the linear pass).
+/// With AVX2 this is [`avx2::shrink_blocks`], with AVX-512 [`avx512::shrink_blocks`], which
+/// give the same values (the same operations lane by lane; a property test holds each to the
+/// linear pass).
 fn shrink_blocks(b: &mut Blocks, c: [f32; 3]) -> u32 {
+    use tvve_simd::SimdLevel;
+    // SAFETY (both calls): the active level is at most the CPU's, so the CPU has its features.
     #[cfg(target_arch = "x86_64")]
-    if tvve_simd::SimdLevel::active() >= tvve_simd::SimdLevel::Avx2 {
-        // SAFETY: the active level is at most the CPU's, so the CPU supports AVX2.
-        return unsafe { avx2::shrink_blocks(b, c) };
+    match SimdLevel::active() {
+        SimdLevel::Avx512 => return unsafe { avx512::shrink_blocks(b, c) },
+        SimdLevel::Avx2 => return unsafe { avx2::shrink_blocks(b, c) },
+        SimdLevel::Portable => {}
     }
     shrink_blocks_portable(b, c)
 }
@@ -339,6 +347,108 @@ mod avx2 {
     }
 }
 
+/// The AVX-512 path of [`shrink_blocks`]: [`avx2`]'s with sixteen lanes, the compares in mask
+/// registers, and the lane reductions by `reduce_max` / `reduce_min` (exact for a maximum and a
+/// minimum, whatever their order).
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use std::arch::x86_64::*;
+
+    use super::{BLOCK, Blocks, WIDEST as LANES};
+
+    #[target_feature(enable = "avx2,fma,avx512f,avx512bw,avx512dq,avx512vl")]
+    pub(super) fn shrink_blocks(b: &mut Blocks, c: [f32; 3]) -> u32 {
+        let cs = [
+            _mm512_set1_ps(c[0]),
+            _mm512_set1_ps(c[1]),
+            _mm512_set1_ps(c[2]),
+        ];
+        let zero = _mm512_setzero_ps();
+        let count = b.far.len();
+        let per_block = b.lo.iter().chain(&b.hi).all(|v| v.len() == count);
+        assert!(count.is_multiple_of(LANES) && per_block);
+        for group in (0..count).step_by(LANES) {
+            let mut reach = zero;
+            for (a, &ca) in cs.iter().enumerate() {
+                // SAFETY: group + LANES <= count, the length of every per-block array.
+                let (lo, hi) = unsafe {
+                    (
+                        _mm512_loadu_ps(b.lo[a].as_ptr().add(group)),
+                        _mm512_loadu_ps(b.hi[a].as_ptr().add(group)),
+                    )
+                };
+                let below = _mm512_sub_ps(lo, ca);
+                let above = _mm512_sub_ps(ca, hi);
+                let gap = _mm512_max_ps(_mm512_max_ps(below, above), zero);
+                let square = _mm512_mul_ps(gap, gap);
+                reach = if a == 0 {
+                    square
+                } else {
+                    _mm512_add_ps(reach, square)
+                };
+            }
+            // SAFETY: as above.
+            let far = unsafe { _mm512_loadu_ps(b.far.as_ptr().add(group)) };
+            let mut reached = _mm512_cmp_ps_mask::<_CMP_LT_OQ>(reach, far) as u32;
+            while reached != 0 {
+                let k = group + reached.trailing_zeros() as usize;
+                reached &= reached - 1;
+                (b.far[k], b.far_index[k]) = shrink_block(b, k * BLOCK, cs);
+            }
+        }
+        lowest_at_max(&b.far, &b.far_index).1
+    }
+
+    /// One block's update and its farthest point (largest distance, lowest input index).
+    #[target_feature(enable = "avx2,fma,avx512f,avx512bw,avx512dq,avx512vl")]
+    fn shrink_block(b: &mut Blocks, at: usize, c: [__m512; 3]) -> (f32, u32) {
+        assert!(at + BLOCK <= b.dist.len() && b.xs.len() == b.dist.len());
+        assert!(b.ys.len() == b.dist.len() && b.zs.len() == b.dist.len());
+        for i in (at..at + BLOCK).step_by(LANES) {
+            // SAFETY: i + LANES <= at + BLOCK <= the length of all four arrays (asserted).
+            unsafe {
+                let dx = _mm512_sub_ps(_mm512_loadu_ps(b.xs.as_ptr().add(i)), c[0]);
+                let dy = _mm512_sub_ps(_mm512_loadu_ps(b.ys.as_ptr().add(i)), c[1]);
+                let dz = _mm512_sub_ps(_mm512_loadu_ps(b.zs.as_ptr().add(i)), c[2]);
+                let d2 = _mm512_add_ps(
+                    _mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
+                    _mm512_mul_ps(dz, dz),
+                );
+                let d = _mm512_min_ps(d2, _mm512_loadu_ps(b.dist.as_ptr().add(i)));
+                _mm512_storeu_ps(b.dist.as_mut_ptr().add(i), d);
+            }
+        }
+        lowest_at_max(&b.dist[at..at + BLOCK], &b.index[at..at + BLOCK])
+    }
+
+    /// The largest of `values` (a whole number of vectors) and the lowest of `index` where it
+    /// is reached.
+    #[target_feature(enable = "avx2,fma,avx512f,avx512bw,avx512dq,avx512vl")]
+    fn lowest_at_max(values: &[f32], index: &[u32]) -> (f32, u32) {
+        assert!(values.len() == index.len() && values.len().is_multiple_of(LANES));
+        let mut lanes = _mm512_set1_ps(f32::NEG_INFINITY);
+        for i in (0..values.len()).step_by(LANES) {
+            // SAFETY: i + LANES <= values.len() (a multiple of LANES, asserted).
+            lanes = _mm512_max_ps(unsafe { _mm512_loadu_ps(values.as_ptr().add(i)) }, lanes);
+        }
+        let max = _mm512_reduce_max_ps(lanes);
+        let target = _mm512_set1_ps(max);
+        let mut lowest = _mm512_set1_epi32(-1);
+        for i in (0..values.len()).step_by(LANES) {
+            // SAFETY: as above; `index` has the same length.
+            let (v, at) = unsafe {
+                (
+                    _mm512_loadu_ps(values.as_ptr().add(i)),
+                    _mm512_loadu_si512(index.as_ptr().add(i).cast()),
+                )
+            };
+            let hit = _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(v, target);
+            lowest = _mm512_mask_min_epu32(lowest, hit, lowest, at);
+        }
+        (max, _mm512_reduce_min_epu32(lowest))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use proptest::prelude::*;
@@ -368,6 +478,26 @@ mod tests {
             .collect()
     }
 
+    /// The per-pick update of every SIMD level this CPU has, by level name.
+    fn paths() -> Vec<(&'static str, fn(&mut Blocks, [f32; 3]) -> u32)> {
+        let mut paths: Vec<(&'static str, fn(&mut Blocks, [f32; 3]) -> u32)> =
+            vec![("portable", shrink_blocks_portable)];
+        #[cfg(target_arch = "x86_64")]
+        {
+            use tvve_simd::SimdLevel;
+            let detected = SimdLevel::detected();
+            if detected >= SimdLevel::Avx2 {
+                // SAFETY: the CPU has AVX2.
+                paths.push(("avx2", |b, c| unsafe { avx2::shrink_blocks(b, c) }));
+            }
+            if detected >= SimdLevel::Avx512 {
+                // SAFETY: the CPU has AVX-512 F/BW/DQ/VL.
+                paths.push(("avx512", |b, c| unsafe { avx512::shrink_blocks(b, c) }));
+            }
+        }
+        paths
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(24))]
         /// The blocked pass picks exactly what the linear pass picks, ties included, at
@@ -384,7 +514,9 @@ mod tests {
             let first = (seed as usize) % n;
             let want = linear(&xyz, first, take);
             prop_assert_eq!(&picks(&xyz, first, take), &want);
-            prop_assert_eq!(&picks_with(&xyz, first, take, shrink_blocks_portable), &want);
+            for (level, shrink) in paths() {
+                prop_assert_eq!(&picks_with(&xyz, first, take, shrink), &want, "{}", level);
+            }
         }
     }
 

@@ -11,7 +11,9 @@ fn close(a: &[f32], b: &[f32], tol: f32) {
 /// Forward and gradient agree with burn's decomposed softmax, on every axis.
 #[test]
 fn fused_softmax_matches_the_decomposed_one_and_its_gradient() {
-    super::at_level();
+    if !super::at_level() {
+    return;
+}
     let device = Device::flex().autodiff();
     device.seed(3);
     for dim in 0..3 {
@@ -32,7 +34,9 @@ fn fused_softmax_matches_the_decomposed_one_and_its_gradient() {
 /// Without autodiff the op runs too (inference), and rows sum to one.
 #[test]
 fn fused_softmax_without_autodiff_normalises_rows() {
-    super::at_level();
+    if !super::at_level() {
+    return;
+}
     let device = Device::flex();
     let x: Tensor<2> = Tensor::random([6, 7], Distribution::Normal(0.0, 3.0), &device);
     let sums = to_vec(softmax(x, 1).sum_dim(1));
@@ -43,7 +47,9 @@ fn fused_softmax_without_autodiff_normalises_rows() {
 /// decomposed ops) with the same weights, on a 3-D input.
 #[test]
 fn fused_layer_norm_matches_burn_nn_and_its_gradients() {
-    super::at_level();
+    if !super::at_level() {
+    return;
+}
     let device = Device::flex().autodiff();
     device.seed(11);
     let d = 24;
@@ -83,7 +89,9 @@ fn fused_layer_norm_matches_burn_nn_and_its_gradients() {
 /// Without autodiff (inference) the fused forward gives zero-mean, unit-variance rows.
 #[test]
 fn fused_layer_norm_without_autodiff_normalises_rows() {
-    super::at_level();
+    if !super::at_level() {
+    return;
+}
     let device = Device::flex();
     let norm = LayerNorm::new(16, &device);
     let x: Tensor<2> = Tensor::random([5, 16], Distribution::Normal(3.0, 2.0), &device);
@@ -103,7 +111,9 @@ fn fused_layer_norm_without_autodiff_normalises_rows() {
 /// to the kernel's exact derivative (burn's own backward is the tanh approximation's).
 #[test]
 fn fused_gelu_matches_burn_forward_and_uses_the_exact_derivative() {
-    super::at_level();
+    if !super::at_level() {
+    return;
+}
     let device = Device::flex().autodiff();
     device.seed(5);
     let x: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Normal(0.0, 2.0), &device);
@@ -125,7 +135,9 @@ fn fused_gelu_matches_burn_forward_and_uses_the_exact_derivative() {
 /// The fused `tanh` and its gradient equal burn's `tanh` under autodiff.
 #[test]
 fn fused_tanh_matches_burn_and_its_gradient() {
-    super::at_level();
+    if !super::at_level() {
+    return;
+}
     let device = Device::flex().autodiff();
     device.seed(6);
     let x: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Normal(0.0, 1.5), &device);

@@ -137,7 +137,9 @@ fn check(shape: Shape, mask: MaskKind, tol: f32, device: &Device) {
 /// [`check`] at the binary's level for every shape and mask, on an autodiff device seeded with
 /// `seed`.
 fn check_all(seed: u64, shapes: &[Shape], masks: &[MaskKind], tol: f32) {
-    super::at_level();
+    if !super::at_level() {
+    return;
+}
     let device = Device::flex().autodiff();
     device.seed(seed);
     for &shape in shapes {

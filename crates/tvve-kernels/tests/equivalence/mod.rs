@@ -1,6 +1,6 @@
 //! The fused ops held to burn's standard ops through the public API (forward and gradients), at
-//! the SIMD level of the test binary that includes this module: `at_detected_level` (the best
-//! level of the CPU) and `at_portable_level` (the plain-Rust path, also on AVX2 hosts). Each
+//! the SIMD level of the test binary that includes this module: `at_portable_level` (the
+//! plain-Rust path, on every host), `at_avx2_level` and `at_avx512_level`. Each
 //! test first calls [`at_level`], which fixes the process's level to the binary's before any
 //! kernel runs and checks that the kernels' dispatch really runs at it.
 
@@ -9,11 +9,21 @@ mod attention;
 
 use tvve_simd::{SimdLevel, force_level};
 
-/// Makes this process run at the level the binary names (`crate::level`), and checks it does.
-pub fn at_level() {
+/// Makes this process run at the level the binary names (`crate::level`), and checks it does;
+/// `false` (with a note on stderr) where the CPU lacks that level, and the test then passes
+/// without running.
+pub fn at_level() -> bool {
     let level = crate::level();
+    if level > SimdLevel::detected() {
+        eprintln!(
+            "skipped: this CPU lacks SIMD level {level} (it has up to {})",
+            SimdLevel::detected()
+        );
+        return false;
+    }
     force_level(level).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(SimdLevel::active(), level, "the kernels' dispatch level");
+    true
 }
 
 /// Asserts that `a` and `b` agree element by element within `tol` (relative above 1 in

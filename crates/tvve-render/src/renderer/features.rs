@@ -46,7 +46,7 @@ impl SplattedView<'_> {
         ];
         let w = self.width;
         row.resize(w, EMPTY);
-        // A plain loop, not a closure: it must inline into the caller's AVX2 code path.
+        // A plain loop, not a closure: it must inline into the caller's SIMD code paths.
         for rr in 0..self.height {
             self.splat.row(self.zbuf, w, self.height, rr, row);
             let keys = &row[..];

@@ -115,19 +115,19 @@ impl Renderer {
 }
 
 // The two per-view passes are compiled at every SIMD level and run at `tvve_simd`'s active one
-// (AVX2 where the CPU has it, unless `TVVE_SIMD=portable`); `*_portable` is the portable path
-// alone, for the test that both give the same images. Callees are `#[inline(always)]` so that
+// (the CPU's best unless `TVVE_SIMD` names another); `*_at` runs a given level's, for the
+// test that every level gives the same images. Callees are `#[inline(always)]` so that
 // they inherit the level's features.
 tvve_simd::simd_dispatched! {
     /// Copies the cloud into [`PackedPoints`] with RVT-2's coordinate scale.
-    fn pack_points / pack_points_portable(points: &mut PackedPoints, cloud: &PointCloud<Cube>) {
+    fn pack_points / pack_points_at(points: &mut PackedPoints, cloud: &PointCloud<Cube>) {
         points.fill(cloud, coordinate_scale(cloud.xyz()));
     }
 }
 
 tvve_simd::simd_dispatched! {
     /// Raster, splat and features of one view.
-    fn render_view / render_view_portable(
+    fn render_view / render_view_at(
         cloud: &PointCloud<Cube>,
         points: &PackedPoints,
         proj: &Projector,
@@ -189,11 +189,12 @@ fn check_inputs(
 mod tests {
     use super::*;
     use tvve_geom::{LookAtParams, Projection, SeededRng, cube_cameras};
+    use tvve_simd::SimdLevel;
 
-    /// Whatever path `render_view` picks on this CPU, the portable path gives the same
-    /// images bit for bit.
+    /// Every SIMD level this CPU has gives the portable path's images bit for bit, and so do
+    /// the packed points.
     #[test]
-    fn dispatched_and_portable_paths_agree() {
+    fn every_level_gives_the_portable_images() {
         let mut rng = SeededRng::new(3);
         let xyz = (0..5000)
             .map(|_| [0; 3].map(|_: i32| rng.uniform(-1.2, 1.2) as f32))
@@ -223,20 +224,37 @@ mod tests {
             let mut points = PackedPoints::default();
             points.fill(&cloud, coordinate_scale(cloud.xyz()));
             let splat = Splat::new(&options);
-            for cam in &cams {
-                let proj = Projector::new(cam);
-                let n = 64 * 64;
-                let (mut d1, mut d2) = (
-                    vec![0.0; FEATURE_CHANNELS * n],
-                    vec![0.0; FEATURE_CHANNELS * n],
-                );
-                let (mut i1, mut i2) = (vec![0; n], vec![0; n]);
-                let (mut s1, mut s2) = (ViewScratch::default(), ViewScratch::default());
-                render_view(&cloud, &points, &proj, &splat, &mut s1, &mut d1, &mut i1);
-                render_view_portable(&cloud, &points, &proj, &splat, &mut s2, &mut d2, &mut i2);
-                assert_eq!(i1, i2);
-                assert!(d1.iter().zip(&d2).all(|(a, b)| a.to_bits() == b.to_bits()));
-                assert!(i1.iter().any(|&i| i != u32::MAX));
+            let n = 64 * 64;
+            let render_at = |level: SimdLevel, proj: &Projector| {
+                let mut data = vec![0.0; FEATURE_CHANNELS * n];
+                let mut index = vec![0; n];
+                let mut scratch = ViewScratch::default();
+                // SAFETY: `available` lists only levels this CPU has.
+                unsafe {
+                    render_view_at(
+                        level,
+                        &cloud,
+                        &points,
+                        proj,
+                        &splat,
+                        &mut scratch,
+                        &mut data,
+                        &mut index,
+                    )
+                };
+                (data.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), index)
+            };
+            for level in SimdLevel::available() {
+                let mut packed = PackedPoints::default();
+                // SAFETY: as above.
+                unsafe { pack_points_at(level, &mut packed, &cloud) };
+                assert!(packed == points, "packed points at {level}");
+                for cam in &cams {
+                    let proj = Projector::new(cam);
+                    let (data, index) = render_at(level, &proj);
+                    assert!(index.iter().any(|&i| i != u32::MAX));
+                    assert!(render_at(SimdLevel::Portable, &proj) == (data, index), "{level}");
+                }
             }
         }
     }

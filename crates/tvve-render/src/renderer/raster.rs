@@ -7,7 +7,7 @@ use super::EMPTY;
 use crate::projector::Projector;
 
 /// The cloud's coordinates as separate arrays, so that the projection loop vectorises.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, PartialEq)]
 pub(super) struct PackedPoints {
     x: Vec<f32>,
     y: Vec<f32>,

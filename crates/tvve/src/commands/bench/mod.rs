@@ -1,6 +1,7 @@
 //! `tvve bench ...`: the benchmarks, each measured against its named peers or budget in the same
 //! run, one file per benchmark with its arguments.
 
+mod machine;
 mod model;
 mod profile;
 mod render;

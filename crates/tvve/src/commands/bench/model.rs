@@ -41,6 +41,7 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
         bail!("--repeats must be > 0");
     }
     let cloud = tabletop_cloud(0, 128)?;
+    eprintln!("bench model on {}", super::machine::summary());
     let instruction = "put the red block on the green target";
     let vocab = Vocabulary::from_instructions([instruction]);
     let mut results = serde_json::Map::new();
@@ -128,6 +129,7 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
             ComputeDevice::Vulkan => "burn 0.22.1 wgpu (Vulkan)",
         },
         "device": args.device.name(),
+        "machine": super::machine::machine(),
         "configs": results,
         "paper_reference": "0.436 s per step on an A800 GPU (paper)",
     });

@@ -95,6 +95,7 @@ pub fn run(args: &BenchRenderArgs) -> Result<()> {
         "scaling": scaling,
         "heatmap_to_point": heatmaps,
         "peer": peer_info,
+        "machine": super::machine::machine(),
     });
     if args.json {
         println!("{}", serde_json::to_string(&report)?);

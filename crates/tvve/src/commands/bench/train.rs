@@ -46,6 +46,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
         bail!("--steps must be >= 2 (the first is a warm-up) and --batch > 0");
     }
     let config = ModelConfig::resolve(&args.config)?;
+    eprintln!("bench train on {}", super::machine::summary());
     let tasks = ["open_drawer", "pick_and_lift", "push_buttons"];
     let samples = (0..8)
         .map(|i| {
@@ -123,6 +124,7 @@ pub fn run(args: &BenchTrainArgs) -> Result<()> {
             "samples_per_s": sps,
             "threads": rayon::current_num_threads(),
             "device": args.device.name(),
+            "machine": super::machine::machine(),
             "points_per_sample": data.samples[0].cloud.len(),
             "losses": losses,
         });
