@@ -15,7 +15,10 @@ use super::decomposed::{
     decomposed_gelu_backward, decomposed_layer_norm, decomposed_layer_norm_backward,
     decomposed_linear_backward, decomposed_softmax_backward, decomposed_tanh_backward,
 };
-use super::{FusedOps, conv_options, gelu_cpu, layer_norm_cpu, linear_cpu, softmax_cpu, tanh_cpu};
+use super::{
+    FusedOps, InferencePrecision, conv_options, gelu_cpu, layer_norm_cpu, linear_bf16, linear_cpu,
+    softmax_cpu, tanh_cpu,
+};
 
 /// `[outer, len, inner]` around axis `dim` of `shape`.
 fn around_axis(shape: &[usize], dim: usize) -> (usize, usize) {
@@ -212,7 +215,12 @@ impl FusedOps for Flex {
                 contiguous_f32(b.clone()),
             )
         {
-            let y = linear_cpu::forward(
+            let rows = xs.num_elements() / d_in;
+            let forward = match InferencePrecision::active() {
+                InferencePrecision::Bf16 if rows >= linear_bf16::MIN_ROWS => linear_bf16::forward,
+                _ => linear_cpu::forward,
+            };
+            let y = forward(
                 &xc.storage::<f32>()[rx],
                 &wc.storage::<f32>()[rw],
                 &bc.storage::<f32>()[rb],

@@ -25,6 +25,9 @@
 //! A step runs on rayon's pool ([`on_compute_pool`]), so that the kernels' parallel loops start
 //! from inside it.
 //!
+//! Inference may run the linear layers in bf16 ([`set_inference_precision`], [`linear_bf16`]:
+//! AVX-512 BF16 dot products, f32 sums); training is always f32.
+//!
 //! The vectorised loops are compiled at every SIMD level and run at `tvve_simd`'s active one
 //! (`TVVE_SIMD=portable|avx2|avx512` forces one; the matrix products are `gemm`'s, which
 //! chooses its own instructions: AVX-512 where the CPU has avx512f).
@@ -46,9 +49,11 @@ mod gelu_cpu;
 mod gemm;
 mod host;
 mod layer_norm_cpu;
+mod linear_bf16;
 mod linear_cpu;
 mod modules;
 mod pool;
+mod precision;
 mod simd;
 mod softmax_cpu;
 mod tanh_cpu;
@@ -69,6 +74,7 @@ use decomposed::{
 pub use host::{all_false, to_vec};
 pub use modules::{LayerNorm, Linear};
 pub use pool::on_compute_pool;
+pub use precision::{InferencePrecision, PrecisionError, set_inference_precision};
 
 /// The score given to masked (query, key) pairs before the softmax (burn-nn's `min_float`).
 pub const MASKED_SCORE: f32 = -1.0e4;

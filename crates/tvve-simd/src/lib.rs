@@ -36,7 +36,6 @@ pub enum SimdLevel {
     Avx512,
 }
 
-
 impl SimdLevel {
     /// Every level, narrowest first.
     pub const ALL: [SimdLevel; 3] = [SimdLevel::Portable, SimdLevel::Avx2, SimdLevel::Avx512];
@@ -229,6 +228,7 @@ macro_rules! simd_dispatched {
 
         /// The version of `level`, which the CPU must have.
         #[inline(always)]
+        #[allow(clippy::too_many_arguments)] // the level comes on top of the body's arguments
         unsafe fn $at(level: $crate::SimdLevel, $($arg: $ty),*) $(-> $ret)? {
             #[inline(always)]
             fn portable($($arg: $ty),*) $(-> $ret)? $body

@@ -30,6 +30,33 @@ impl DeviceArg {
     }
 }
 
+/// `--precision` of the commands that only run inference (eval, serve, bench model).
+#[derive(Debug, Clone, Args)]
+pub struct PrecisionArg {
+    /// Precision of the linear layers' products on the CPU: `f32` (default) or `bf16` (bf16
+    /// operands with f32 sums, on CPUs with AVX-512 BF16; inference only, measured against
+    /// f32 in docs/benchmarks.md). Attention, convolutions and everything else stay f32.
+    #[arg(long, default_value = "f32", value_name = "f32|bf16")]
+    pub precision: String,
+}
+
+impl PrecisionArg {
+    /// Applies the precision to this process (an error naming the value where it is unknown
+    /// or the CPU lacks it; bf16 with `--device vulkan` is refused, as only the CPU has it).
+    pub fn apply(&self, device: &DeviceArg) -> Result<()> {
+        use tvve_model::fused::{InferencePrecision, set_inference_precision};
+        let precision = InferencePrecision::parse(&self.precision)
+            .map_err(|e| anyhow::anyhow!("--precision: {e}"))?;
+        if precision != InferencePrecision::F32 && device.device != ComputeDevice::Cpu {
+            anyhow::bail!(
+                "--precision {precision} runs on the CPU only, not --device {}",
+                device.name()
+            );
+        }
+        set_inference_precision(precision).map_err(|e| anyhow::anyhow!("--precision: {e}"))
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ComputeDevice {
     /// burn's `flex` CPU backend with the fused kernels.

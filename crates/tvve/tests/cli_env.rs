@@ -29,3 +29,25 @@ fn a_bad_simd_level_is_refused_by_name() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// `--precision` names what it got when the value is unknown, before any work starts.
+#[test]
+fn a_bad_precision_is_refused_by_name() {
+    let out = Command::new(env!("CARGO_BIN_EXE_tvve"))
+        .args([
+            "bench",
+            "model",
+            "--configs",
+            "small",
+            "--precision",
+            "int3",
+        ])
+        .output()
+        .expect("the binary runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("--precision") && err.contains("int3") && !err.contains("panicked"),
+        "{err}"
+    );
+}

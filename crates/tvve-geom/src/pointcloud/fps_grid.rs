@@ -53,12 +53,16 @@ pub(super) fn picks(xyz: &[[f32; 3]], first: usize, take: usize) -> Vec<usize> {
     picks_with(xyz, first, take, shrink_blocks)
 }
 
-/// [`picks`] with the given per-pick update (the tests run the portable one too).
+/// One pick's update of the blocks (of some SIMD level): lowers the distances with the new
+/// pick and returns the input index of the farthest point.
+type ShrinkBlocks = fn(&mut Blocks, [f32; 3]) -> u32;
+
+/// [`picks`] with the given per-pick update (the tests run every level's).
 fn picks_with(
     xyz: &[[f32; 3]],
     first: usize,
     take: usize,
-    shrink_blocks: fn(&mut Blocks, [f32; 3]) -> u32,
+    shrink_blocks: ShrinkBlocks,
 ) -> Vec<usize> {
     let mut blocks = Blocks::new(xyz);
     let mut chosen = Vec::with_capacity(take);
@@ -479,8 +483,8 @@ mod tests {
     }
 
     /// The per-pick update of every SIMD level this CPU has, by level name.
-    fn paths() -> Vec<(&'static str, fn(&mut Blocks, [f32; 3]) -> u32)> {
-        let mut paths: Vec<(&'static str, fn(&mut Blocks, [f32; 3]) -> u32)> =
+    fn paths() -> Vec<(&'static str, ShrinkBlocks)> {
+        let mut paths: Vec<(&'static str, ShrinkBlocks)> =
             vec![("portable", shrink_blocks_portable)];
         #[cfg(target_arch = "x86_64")]
         {

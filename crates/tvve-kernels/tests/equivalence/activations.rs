@@ -12,8 +12,8 @@ fn close(a: &[f32], b: &[f32], tol: f32) {
 #[test]
 fn fused_softmax_matches_the_decomposed_one_and_its_gradient() {
     if !super::at_level() {
-    return;
-}
+        return;
+    }
     let device = Device::flex().autodiff();
     device.seed(3);
     for dim in 0..3 {
@@ -35,8 +35,8 @@ fn fused_softmax_matches_the_decomposed_one_and_its_gradient() {
 #[test]
 fn fused_softmax_without_autodiff_normalises_rows() {
     if !super::at_level() {
-    return;
-}
+        return;
+    }
     let device = Device::flex();
     let x: Tensor<2> = Tensor::random([6, 7], Distribution::Normal(0.0, 3.0), &device);
     let sums = to_vec(softmax(x, 1).sum_dim(1));
@@ -48,8 +48,8 @@ fn fused_softmax_without_autodiff_normalises_rows() {
 #[test]
 fn fused_layer_norm_matches_burn_nn_and_its_gradients() {
     if !super::at_level() {
-    return;
-}
+        return;
+    }
     let device = Device::flex().autodiff();
     device.seed(11);
     let d = 24;
@@ -90,8 +90,8 @@ fn fused_layer_norm_matches_burn_nn_and_its_gradients() {
 #[test]
 fn fused_layer_norm_without_autodiff_normalises_rows() {
     if !super::at_level() {
-    return;
-}
+        return;
+    }
     let device = Device::flex();
     let norm = LayerNorm::new(16, &device);
     let x: Tensor<2> = Tensor::random([5, 16], Distribution::Normal(3.0, 2.0), &device);
@@ -112,8 +112,8 @@ fn fused_layer_norm_without_autodiff_normalises_rows() {
 #[test]
 fn fused_gelu_matches_burn_forward_and_uses_the_exact_derivative() {
     if !super::at_level() {
-    return;
-}
+        return;
+    }
     let device = Device::flex().autodiff();
     device.seed(5);
     let x: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Normal(0.0, 2.0), &device);
@@ -136,8 +136,8 @@ fn fused_gelu_matches_burn_forward_and_uses_the_exact_derivative() {
 #[test]
 fn fused_tanh_matches_burn_and_its_gradient() {
     if !super::at_level() {
-    return;
-}
+        return;
+    }
     let device = Device::flex().autodiff();
     device.seed(6);
     let x: Tensor<3> = Tensor::random([2, 9, 13], Distribution::Normal(0.0, 1.5), &device);

@@ -138,8 +138,8 @@ fn check(shape: Shape, mask: MaskKind, tol: f32, device: &Device) {
 /// `seed`.
 fn check_all(seed: u64, shapes: &[Shape], masks: &[MaskKind], tol: f32) {
     if !super::at_level() {
-    return;
-}
+        return;
+    }
     let device = Device::flex().autodiff();
     device.seed(seed);
     for &shape in shapes {

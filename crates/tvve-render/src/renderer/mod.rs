@@ -253,7 +253,10 @@ mod tests {
                     let proj = Projector::new(cam);
                     let (data, index) = render_at(level, &proj);
                     assert!(index.iter().any(|&i| i != u32::MAX));
-                    assert!(render_at(SimdLevel::Portable, &proj) == (data, index), "{level}");
+                    assert!(
+                        render_at(SimdLevel::Portable, &proj) == (data, index),
+                        "{level}"
+                    );
                 }
             }
         }

@@ -88,9 +88,12 @@ pub struct EvalArgs {
     pub rerun: Option<PathBuf>,
     #[command(flatten)]
     pub device: crate::compute::DeviceArg,
+    #[command(flatten)]
+    pub precision: crate::compute::PrecisionArg,
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
+    args.precision.apply(&args.device)?;
     let bounds = bounds(&args.bounds)?;
     let suite = Suite::parse(&args.suite)?;
     let noise = expert_noise(args)?;

@@ -43,11 +43,14 @@ pub struct ServeArgs {
     pub rerun: Option<PathBuf>,
     #[command(flatten)]
     pub device: crate::compute::DeviceArg,
+    #[command(flatten)]
+    pub precision: crate::compute::PrecisionArg,
 }
 
 /// Runs the server until it fails or the process is stopped.
 pub fn run(args: &ServeArgs) -> Result<()> {
     let options = options(args)?;
+    args.precision.apply(&args.device)?;
     let device = args.device.burn_device()?;
     eprintln!("loading {} ...", args.run.display());
     let observer = match &args.rerun {

@@ -31,6 +31,8 @@ pub struct BenchModelArgs {
     pub configs: String,
     #[command(flatten)]
     pub device: crate::compute::DeviceArg,
+    #[command(flatten)]
+    pub precision: crate::compute::PrecisionArg,
 }
 
 /// The budget of the `small` preset on 2 cores (DESIGN.md).
@@ -40,6 +42,7 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
     if args.repeats == 0 {
         bail!("--repeats must be > 0");
     }
+    args.precision.apply(&args.device)?;
     let cloud = tabletop_cloud(0, 128)?;
     eprintln!("bench model on {}", super::machine::summary());
     let instruction = "put the red block on the green target";
@@ -129,6 +132,7 @@ pub fn run(args: &BenchModelArgs) -> Result<()> {
             ComputeDevice::Vulkan => "burn 0.22.1 wgpu (Vulkan)",
         },
         "device": args.device.name(),
+        "precision": tvve_model::fused::InferencePrecision::active().name(),
         "machine": super::machine::machine(),
         "configs": results,
         "paper_reference": "0.436 s per step on an A800 GPU (paper)",
