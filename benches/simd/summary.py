@@ -31,11 +31,12 @@ def main():
         bench, arm, round_ = os.path.basename(path)[: -len(".json")].rsplit("_", 2)
         with open(path) as f:
             doc = json.load(f)
-        machine = machine or doc.get("machine")
+        if machine is None and "machine" in doc:
+            machine = {k: v for k, v in doc["machine"].items() if k != "simd_level"}
         round_ = int(round_)
         for fig, value in figures(bench, doc).items():
             rows.setdefault((bench, fig), {}).setdefault(arm, {})[round_] = value
-    print(f"machine: {json.dumps(machine)}\n")
+    print(f"machine (the SIMD level is each arm's): {json.dumps(machine)}\n")
     print("| benchmark | figure | " + " | ".join(ARMS) + " | " + " | ".join(f"{a} / old" for a in ARMS[1:]) + " |")
     print("|---|---|" + "---|" * (2 * len(ARMS) - 1))
     for (bench, fig), arms in sorted(rows.items()):
