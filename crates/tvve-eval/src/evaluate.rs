@@ -14,7 +14,7 @@ use tvve_sim::{EnvOptions, Perturbation, eval_seed};
 
 use crate::episode::{EpisodeResult, Outcome, run_episode};
 use crate::policy::Policy;
-use crate::spec::EpisodeSpec;
+use crate::spec::{EpisodeSpec, Shard};
 use crate::{EvalError, Suite};
 
 /// Seeds between repeats (so repeats never share a scene).
@@ -35,6 +35,8 @@ pub struct EvalOptions {
     pub image_size: usize,
     /// Workspace bounds.
     pub bounds: SceneBounds,
+    /// Play only this shard's episodes ([`crate::shard`]); all of them when `None`.
+    pub shard: Option<Shard>,
 }
 
 impl Default for EvalOptions {
@@ -46,6 +48,7 @@ impl Default for EvalOptions {
             seed: 0,
             image_size: 128,
             bounds: SceneBounds::RLBENCH,
+            shard: None,
         }
     }
 }
@@ -144,7 +147,17 @@ pub struct EvalReport {
     pub conditions: BTreeMap<String, ConditionResult>,
 }
 
-/// The episodes of `options`, in order (task, repeat, episode).
+/// The episodes of one suite condition, in the order they were played.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditionEpisodes {
+    /// The condition's label (`none` outside the robustness suites).
+    pub label: String,
+    /// Its episodes' results.
+    pub episodes: Vec<EpisodeResult>,
+}
+
+/// The episodes of `options`, in order (task, repeat, episode), all of them whatever the
+/// shard (which [`run_episodes`] applies).
 pub fn episode_specs(options: &EvalOptions) -> Result<Vec<EpisodeSpec>, EvalError> {
     if options.tasks.is_empty() {
         return Err(EvalError::option("--tasks", "no task to evaluate"));
@@ -189,7 +202,8 @@ pub fn episode_specs(options: &EvalOptions) -> Result<Vec<EpisodeSpec>, EvalErro
     Ok(specs)
 }
 
-/// Plays every episode of `options` under `perturbations`; `progress` sees each result.
+/// Plays every episode of `options` (of its shard, if it has one) under `perturbations`;
+/// `progress` sees each result.
 pub fn run_episodes(
     policy: &mut dyn Policy,
     options: &EvalOptions,
@@ -203,7 +217,8 @@ pub fn run_episodes(
         ..EnvOptions::default()
     };
     let mut results = Vec::new();
-    for spec in episode_specs(options)? {
+    let specs = episode_specs(options)?.into_iter().enumerate();
+    for (_, spec) in specs.filter(|(at, _)| options.shard.is_none_or(|s| s.contains(*at))) {
         let result = run_episode(policy, &spec, &env)?;
         progress(&result);
         results.push(result);
@@ -219,20 +234,57 @@ pub fn evaluate(
     views: &str,
     progress: &mut dyn FnMut(&str, &EpisodeResult),
 ) -> Result<EvalReport, EvalError> {
-    let mut all = Vec::new();
-    let mut conditions = BTreeMap::new();
-    let list = suite.conditions();
-    for (label, factors) in &list {
-        let results = run_episodes(policy, options, factors, &mut |r| progress(label, r))?;
-        if list.len() > 1 {
-            let (tasks, mean, _) = per_task(&results, options);
-            conditions.insert(label.clone(), ConditionResult { tasks, mean });
+    let conditions = evaluate_episodes(policy, options, suite, progress)?;
+    Ok(report_of(
+        &conditions,
+        options,
+        &policy.describe(),
+        views,
+        suite,
+    ))
+}
+
+/// Plays `policy` over the suite's conditions and keeps every episode's result (what a shard
+/// writes); [`report_of`] summarises them.
+pub fn evaluate_episodes(
+    policy: &mut dyn Policy,
+    options: &EvalOptions,
+    suite: Suite,
+    progress: &mut dyn FnMut(&str, &EpisodeResult),
+) -> Result<Vec<ConditionEpisodes>, EvalError> {
+    suite
+        .conditions()
+        .into_iter()
+        .map(|(label, factors)| {
+            let episodes = run_episodes(policy, options, &factors, &mut |r| progress(&label, r))?;
+            Ok(ConditionEpisodes { label, episodes })
+        })
+        .collect()
+}
+
+/// The report of a suite's episodes: over all conditions, and per condition where the suite
+/// has several.
+pub fn report_of(
+    conditions: &[ConditionEpisodes],
+    options: &EvalOptions,
+    policy: &str,
+    views: &str,
+    suite: Suite,
+) -> EvalReport {
+    let all: Vec<EpisodeResult> = conditions
+        .iter()
+        .flat_map(|c| c.episodes.iter().cloned())
+        .collect();
+    let mut report = summarise(&all, options, policy, views, &suite.name());
+    if conditions.len() > 1 {
+        for c in conditions {
+            let (tasks, mean, _) = per_task(&c.episodes, options);
+            report
+                .conditions
+                .insert(c.label.clone(), ConditionResult { tasks, mean });
         }
-        all.extend(results);
     }
-    let mut report = summarise(&all, options, &policy.describe(), views, &suite.name());
-    report.conditions = conditions;
-    Ok(report)
+    report
 }
 
 /// The report of a set of episode results.

@@ -9,6 +9,7 @@
 //!   policy steps, an invalid action ends it as a failure);
 //! - [`evaluate`]: tasks x episodes x repeats from evaluation seeds no training demo uses;
 //! - [`suite`]: the perturbation suites; [`compare`]: average rank over runs;
+//! - [`shard`]: one shard of an evaluation's episodes, and shards merged into the whole report;
 //! - [`report`]: Markdown with SVG bar charts (success, perturbation, latency breakdown) and a
 //!   PNG of the learned views.
 #![warn(missing_docs)]
@@ -20,6 +21,7 @@ pub mod evaluate;
 pub mod observe;
 pub mod policy;
 pub mod report;
+pub mod shard;
 pub mod spec;
 pub mod suite;
 

@@ -57,7 +57,7 @@ pub enum Command {
     /// (mean ± std), the view ablation (--views learned,fixed,random), robustness suites
     /// (--suite og), several runs ranked (--compare), --json and a Markdown --report (SVG
     /// charts, PNG views).
-    Eval(EvalArgs),
+    Eval(Box<EvalArgs>),
     /// End to end on the built-in simulator, CPU only: demos for three tasks, training stages
     /// 1 -> 2 -> 3 of the `quick` config with held-out validation, evaluation of learned vs
     /// fixed views, the report and the validation errors (about 5 to 7 minutes on 2 cores).

@@ -6,13 +6,17 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
-use clap::Args;
+use clap::{Args, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 use tvve_eval::episode::{EpisodeResult, Outcome};
+use tvve_eval::evaluate::{ConditionEpisodes, evaluate_episodes, report_of};
 use tvve_eval::policy::ActionNoise;
 use tvve_eval::policy::model::{parse_views, views_name};
-use tvve_eval::report::{Entry, ReportInput, json_document, write_report};
+use tvve_eval::report::{Entry, ReportInput, write_report};
+
+use super::eval_output::{document, print_tables, write_json};
+use tvve_eval::shard::{Shard, ShardEntry, ShardFile, ShardPlan};
 use tvve_eval::{EvalOptions, EvalReport, ExpertPolicy, ModelPolicy, Policy, RandomPolicy, Suite};
 use tvve_geom::SceneBounds;
 use tvve_run::TrainedRun;
@@ -22,7 +26,10 @@ const TRACE_STEPS: usize = 3;
 const TRACE_ROWS: usize = 6;
 
 #[derive(Debug, Clone, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct EvalArgs {
+    #[command(subcommand)]
+    pub command: Option<EvalCommand>,
     /// Run folder written by `tvve train` (its latest checkpoint is evaluated, or see
     /// --checkpoint).
     #[arg(long, required_unless_present_any = ["policy", "compare"])]
@@ -90,9 +97,28 @@ pub struct EvalArgs {
     pub device: crate::compute::DeviceArg,
     #[command(flatten)]
     pub precision: crate::compute::PrecisionArg,
+    /// Play only shard I of N (0 <= I < N): every N-th episode of the unsharded order, from
+    /// the I-th, for a batch scheduler's array of jobs. Needs `--json FILE`, which then holds
+    /// the shard's raw episodes; `tvve eval merge` turns all N files into the unsharded run's
+    /// JSON (docs/evaluation.md).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
+}
+
+#[derive(Debug, Clone, Subcommand)]
+pub enum EvalCommand {
+    /// Combine the N files of `tvve eval --shard I/N --json FILE` into exactly the JSON (and
+    /// tables) of the unsharded evaluation.
+    Merge(super::eval_merge::MergeArgs),
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
+    if let Some(EvalCommand::Merge(merge)) = &args.command {
+        return super::eval_merge::run(merge);
+    }
+    if args.shard.is_some() {
+        check_shard_args(args)?;
+    }
     args.precision.apply(&args.device)?;
     let bounds = bounds(&args.bounds)?;
     let suite = Suite::parse(&args.suite)?;
@@ -106,6 +132,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         );
     }
     let mut entries: Vec<Entry> = Vec::new();
+    let mut shard_entries: Vec<ShardEntry> = Vec::new();
     let mut traces = Vec::new();
     let mut sources: Vec<PathBuf> = args.run.iter().cloned().collect();
     sources.extend(args.compare.iter().cloned());
@@ -124,7 +151,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             tvve_sim::task::expand_task_names(&args.tasks)
         };
         let options = options(args, tasks, bounds);
-        let report = run_one(policy.as_mut(), &options, suite, "-")?;
+        let (report, episodes) = run_one(policy.as_mut(), &options, suite, "-")?;
+        shard_entries.push(shard_entry(&report, &options, episodes));
         entries.push((policy.describe(), report));
     }
     let device = args.device.burn_device()?;
@@ -160,7 +188,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         for name in &args.views {
             let views = parse_views(name)?;
             policy.set_views(views);
-            let report = run_one(&mut policy, &options, suite, views_name(views))?;
+            let (report, episodes) = run_one(&mut policy, &options, suite, views_name(views))?;
+            shard_entries.push(shard_entry(&report, &options, episodes));
             entries.push((policy.describe(), report));
             traces.extend(policy.take_traces());
         }
@@ -172,10 +201,26 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         bail!("nothing to evaluate: give --run, --policy or --compare");
     }
     traces.truncate(TRACE_ROWS);
-    eprintln!("\n{}", tvve_eval::report::tables::success_table(&entries));
-    if let Some(t) = tvve_eval::report::tables::first_action_table(&entries) {
-        eprintln!("{t}");
+    let mut extra = serde_json::Map::new();
+    if args.policy.as_deref() == Some("expert") {
+        extra.insert(
+            "expert_noise".into(),
+            json!({"mm": noise.position_mm, "deg": noise.rotation_deg}),
+        );
     }
+    if let Some(shard) = args.shard {
+        eprintln!("\nshard {shard} alone (tvve eval merge combines the shards):");
+        print_tables(&entries);
+        let file = ShardFile {
+            shard,
+            plan: ShardPlan::of(&options(args, Vec::new(), bounds), suite),
+            entries: shard_entries,
+            extra,
+        };
+        let target = args.json.as_deref().expect("checked by check_shard_args");
+        return write_json(target, &serde_json::to_value(&file)?);
+    }
+    print_tables(&entries);
     if let Some(dir) = &args.report {
         let input = ReportInput {
             title: "tvve evaluation".into(),
@@ -190,21 +235,46 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         eprintln!("report: {}", path.display());
     }
     if let Some(target) = &args.json {
-        let mut doc = json_document(&entries);
-        if args.policy.as_deref() == Some("expert") {
-            // The policy's entry is the first, whose report is the top level.
-            doc["expert_noise"] = json!({"mm": noise.position_mm, "deg": noise.rotation_deg});
-        }
-        let text = serde_json::to_string_pretty(&doc)?;
-        if target == Path::new("-") {
-            println!("{text}");
-        } else {
-            std::fs::write(target, text + "\n")
-                .with_context(|| format!("writing {}", target.display()))?;
-            eprintln!("json: {}", target.display());
-        }
+        write_json(target, &document(&entries, extra))?;
     }
     Ok(())
+}
+
+/// A shard plays only part of the episodes and keeps them raw: it writes a `--json` file and
+/// nothing that summarises or compares whole evaluations.
+fn check_shard_args(args: &EvalArgs) -> Result<()> {
+    let shard = args.shard.expect("called with --shard");
+    if args.json.is_none() {
+        bail!(
+            "--shard {shard} writes its episodes to --json FILE for `tvve eval merge`: give --json"
+        );
+    }
+    let refused = [
+        ("--report", args.report.is_some()),
+        ("--compare", !args.compare.is_empty()),
+        ("--rerun", args.rerun.is_some()),
+    ];
+    if let Some((flag, _)) = refused.iter().find(|(_, given)| *given) {
+        bail!(
+            "{flag} needs the whole evaluation: run it on `tvve eval merge`'s output, not with --shard {shard}"
+        );
+    }
+    Ok(())
+}
+
+/// A shard's entry: the report's policy, views and tasks with every episode it played.
+fn shard_entry(
+    report: &EvalReport,
+    options: &EvalOptions,
+    conditions: Vec<ConditionEpisodes>,
+) -> ShardEntry {
+    ShardEntry {
+        label: report.policy.clone(),
+        policy: report.policy.clone(),
+        views: report.views.clone(),
+        tasks: options.tasks.clone(),
+        conditions,
+    }
 }
 
 /// The expert's action noise: `--noise-mm` / `--noise-deg` need `--policy expert`, and each
@@ -248,25 +318,32 @@ fn options(args: &EvalArgs, tasks: Vec<String>, bounds: SceneBounds) -> EvalOpti
         repeats: args.repeats,
         seed: args.seed,
         bounds,
+        shard: args.shard,
         ..EvalOptions::default()
     }
 }
 
-/// Evaluates one policy with a progress bar.
+/// Evaluates one policy with a progress bar: its report and every episode it played.
 fn run_one(
     policy: &mut dyn Policy,
     options: &EvalOptions,
     suite: Suite,
     views: &str,
-) -> Result<EvalReport> {
-    let total = options.tasks.len() * options.episodes * options.repeats * suite.conditions().len();
+) -> Result<(EvalReport, Vec<ConditionEpisodes>)> {
+    let conditions = suite.conditions().len();
+    let all = options.tasks.len() * options.episodes * options.repeats;
+    let total = match options.shard {
+        Some(s) => (0..all).filter(|&i| s.contains(i)).count(),
+        None => all,
+    } * conditions;
     let label = policy.describe();
     let mut bar = EpisodeBar::new(&label, total);
-    let report = tvve_eval::evaluate(policy, options, suite, views, &mut |condition, r| {
+    let episodes = evaluate_episodes(policy, options, suite, &mut |condition, r| {
         bar.episode(condition, r)
     })?;
+    let report = report_of(&episodes, options, &label, views, suite);
     bar.finish(&label, &report);
-    Ok(report)
+    Ok((report, episodes))
 }
 
 /// An evaluation's progress on stderr: a bar over its episodes with the running success rate,

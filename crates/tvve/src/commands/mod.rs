@@ -4,6 +4,8 @@
 pub mod bench;
 pub mod data;
 pub mod eval;
+pub mod eval_merge;
+pub mod eval_output;
 pub mod plot;
 pub mod quickstart;
 pub mod render;
