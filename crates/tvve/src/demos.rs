@@ -2,6 +2,13 @@
 //! `OUT/TASK/all_variations/episodes/episodeN`), recorded by the built-in simulator's scripted
 //! experts as RLBench's generator does: a seed whose expert run fails is skipped and the next
 //! one tried. `tvve sim gen` and the quickstart both call [`generate_demos`].
+//!
+//! A shard `I/N` of a request ([`DemoRequest::shard`]) tries the seeds `seed + I`, `seed + I +
+//! N`, ... and writes the episode numbers `I`, `I + N`, ...: the shards of one request use
+//! disjoint seeds and fill disjoint episode folders of one dataset, so they can run on any
+//! machines into the same folder (or into copies merged later) without collisions. Which seeds
+//! a shard uses depends on its own experts' failures only. One shard (`0/1`, or none) is the
+//! unsharded request.
 
 use std::ops::Range;
 use std::path::PathBuf;
@@ -10,6 +17,8 @@ use rayon::prelude::*;
 use tvve_data::write_episode;
 use tvve_sim::task::{Task, all_tasks, task_by_name};
 use tvve_sim::{EVAL_SEED_BASE, EnvOptions, is_training_seed, record_expert};
+
+use tvve_eval::spec::Shard;
 
 use crate::PipelineError;
 
@@ -28,6 +37,8 @@ pub struct DemoRequest {
     pub variation: Option<usize>,
     /// Camera image size, perturbations and the rest of the simulator's options.
     pub options: EnvOptions,
+    /// Write only this shard's episodes (see the module comment); all of them when `None`.
+    pub shard: Option<Shard>,
 }
 
 /// What [`generate_demos`] wrote.
@@ -35,8 +46,10 @@ pub struct DemoRequest {
 pub struct DemoSummary {
     /// Episodes written.
     pub written: usize,
-    /// The seeds tried.
+    /// The span of seeds tried (every `stride`-th from its start).
     pub seeds: Range<u64>,
+    /// Seeds apart between two tries (the shard count; 1 unsharded).
+    pub stride: u64,
     /// Seeds whose expert run failed, skipped.
     pub skipped: usize,
 }
@@ -83,11 +96,17 @@ pub fn generate_demos(
         .join("all_variations/episodes");
     std::fs::create_dir_all(&episodes_dir)
         .map_err(|e| PipelineError::io("creating", &episodes_dir, e))?;
+    let shard = request.shard.unwrap_or(Shard { index: 0, count: 1 });
+    let stride = shard.count as u64;
+    // This shard's episode numbers: `index`, `index + count`, ... below `episodes`.
+    let mine = (request.episodes + shard.count - 1 - shard.index) / shard.count;
+    let number = |j: usize| shard.index + j * shard.count;
     let batch = rayon::current_num_threads().max(1) as u64;
-    let (mut written, mut seed, mut skipped) = (0usize, request.seed, 0usize);
-    while written < request.episodes {
-        let seeds: Vec<u64> = (seed..seed + batch).collect();
-        seed += batch;
+    let first = request.seed + shard.index as u64;
+    let (mut written, mut seed, mut skipped) = (0usize, first, 0usize);
+    while written < mine {
+        let seeds: Vec<u64> = (0..batch).map(|k| seed + k * stride).collect();
+        seed += batch * stride;
         let results: Vec<(u64, Result<bool, PipelineError>)> = seeds
             .par_iter()
             .map(|&s| {
@@ -110,8 +129,8 @@ pub fn generate_demos(
             .collect();
         for (s, ok) in results {
             let scratch = episodes_dir.join(format!(".seed{s}"));
-            if ok? && written < request.episodes {
-                let dir = episodes_dir.join(format!("episode{written}"));
+            if ok? && written < mine {
+                let dir = episodes_dir.join(format!("episode{}", number(written)));
                 let _ = std::fs::remove_dir_all(&dir);
                 std::fs::rename(&scratch, &dir).map_err(|e| PipelineError::Io {
                     path: format!("renaming {} to {}", scratch.display(), dir.display()),
@@ -121,10 +140,10 @@ pub fn generate_demos(
                 on_written(written);
             } else {
                 let _ = std::fs::remove_dir_all(&scratch);
-                skipped += usize::from(written < request.episodes);
+                skipped += usize::from(written < mine);
             }
         }
-        if skipped > 10 * request.episodes.max(1) {
+        if skipped > 10 * mine.max(1) {
             return Err(PipelineError::Request(format!(
                 "the expert failed on {skipped} seeds"
             )));
@@ -132,7 +151,8 @@ pub fn generate_demos(
     }
     Ok(DemoSummary {
         written,
-        seeds: request.seed..seed,
+        seeds: first..seed,
+        stride,
         skipped,
     })
 }

@@ -192,6 +192,7 @@ pub fn run_quickstart(
                 image_size: 128,
                 ..EnvOptions::default()
             },
+            shard: None,
         };
         progress(QuickstartProgress::DemosStarted {
             task,

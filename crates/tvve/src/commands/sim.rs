@@ -66,6 +66,11 @@ pub struct SimGenArgs {
     /// background_texture, distractor, camera_pose (or `all`). Each is drawn from the seed.
     #[arg(long, value_delimiter = ',')]
     pub perturb: Vec<String>,
+    /// Write only shard I of N (0 <= I < N): episode numbers I, I + N, ... from seeds
+    /// SEED + I, SEED + I + N, ...; the N shards fill one dataset without collisions, on any
+    /// machines (docs/simulator.md).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<tvve_eval::spec::Shard>,
 }
 
 #[derive(Debug, Args)]
@@ -167,6 +172,7 @@ fn gen_task(args: &SimGenArgs, name: &str) -> Result<()> {
             perturbations: perturbations(&args.perturb)?,
             ..EnvOptions::default()
         },
+        shard: args.shard,
     };
     let bar = ProgressBar::new(args.episodes as u64).with_style(
         ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} episodes ({eta})")
@@ -176,12 +182,20 @@ fn gen_task(args: &SimGenArgs, name: &str) -> Result<()> {
     bar.set_message(format!("generating {name}"));
     let summary = generate_demos(&request, &mut |_| bar.inc(1))?;
     bar.finish_and_clear();
+    let seeds = match summary.stride {
+        1 => format!("seeds {}..{}", summary.seeds.start, summary.seeds.end),
+        n => format!(
+            "seeds {}, {}, ... below {} (shard {})",
+            summary.seeds.start,
+            summary.seeds.start + n,
+            summary.seeds.end,
+            args.shard.map(|s| s.to_string()).unwrap_or_default()
+        ),
+    };
     eprintln!(
-        "wrote {} episodes of {name} to {} (seeds {}..{}, {} expert failures skipped)",
+        "wrote {} episodes of {name} to {} ({seeds}, {} expert failures skipped)",
         summary.written,
         args.out.display(),
-        summary.seeds.start,
-        summary.seeds.end,
         summary.skipped
     );
     Ok(())
