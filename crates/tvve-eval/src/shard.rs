@@ -5,6 +5,8 @@
 //! split depends on the options alone (an episode's scene comes from its seed, not from which
 //! shard plays it), so shards may run anywhere, in any order.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::episode::EpisodeResult;
@@ -78,13 +80,15 @@ pub fn merge(files: &[ShardFile]) -> Result<Vec<(String, EvalReport)>, EvalError
     let first = files
         .first()
         .ok_or_else(|| bad("no shard files given".into()))?;
-    let count = first.shard.count;
+    let count = first.shard.count();
     let mut seen = vec![false; count];
     for f in files {
-        if f.shard.count != count {
+        if f.shard.count() != count {
             return Err(bad(format!(
                 "shard {} is of {} shards, shard {} of {count}",
-                f.shard, f.shard.count, first.shard
+                f.shard,
+                f.shard.count(),
+                first.shard
             )));
         }
         if f.plan != first.plan || f.extra != first.extra {
@@ -107,7 +111,7 @@ pub fn merge(files: &[ShardFile]) -> Result<Vec<(String, EvalReport)>, EvalError
                 labels(first)
             )));
         }
-        if std::mem::replace(&mut seen[f.shard.index], true) {
+        if std::mem::replace(&mut seen[f.shard.index()], true) {
             return Err(bad(format!("shard {} is given twice", f.shard)));
         }
     }
@@ -126,6 +130,11 @@ pub fn merge(files: &[ShardFile]) -> Result<Vec<(String, EvalReport)>, EvalError
             ..EvalOptions::default()
         };
         let specs = episode_specs(&options)?;
+        let position: BTreeMap<(&str, usize, usize), usize> = specs
+            .iter()
+            .enumerate()
+            .map(|(at, s)| ((s.task.as_str(), s.repeat, s.index), at))
+            .collect();
         let mut conditions = Vec::new();
         for (c, condition) in entry.conditions.iter().enumerate() {
             let mut episodes: Vec<EpisodeResult> = Vec::with_capacity(specs.len());
@@ -138,10 +147,14 @@ pub fn merge(files: &[ShardFile]) -> Result<Vec<(String, EvalReport)>, EvalError
                 })?;
                 episodes.extend(theirs.episodes.iter().cloned());
             }
-            let position = |r: &EpisodeResult| specs.iter().position(|s| *s == r.spec);
             let mut placed = Vec::with_capacity(episodes.len());
             for r in episodes {
-                let at = position(&r).ok_or_else(|| {
+                let key = (r.spec.task.as_str(), r.spec.repeat, r.spec.index);
+                let at = position
+                    .get(&key)
+                    .copied()
+                    .filter(|&at| specs[at] == r.spec);
+                let at = at.ok_or_else(|| {
                     bad(format!(
                         "{}: an episode ({} seed {}) that the options do not contain",
                         entry.label, r.spec.task, r.spec.seed

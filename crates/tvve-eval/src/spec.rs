@@ -26,19 +26,65 @@ pub struct EpisodeSpec {
     pub index: usize,
 }
 
-/// Shard `index` of `count` (written `I/N`, `0 <= I < N`).
+/// Shard `index` of `count` (written `I/N`), always with `0 <= index < count`: the command
+/// line ([`FromStr`]), shard files (deserialisation) and [`Shard::new`] all check it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "ShardFields")]
 pub struct Shard {
-    /// Which shard, from 0.
-    pub index: usize,
-    /// How many shards.
-    pub count: usize,
+    index: usize,
+    count: usize,
+}
+
+/// [`Shard`] as a file holds it, before the check.
+#[derive(Deserialize)]
+struct ShardFields {
+    index: usize,
+    count: usize,
+}
+
+impl TryFrom<ShardFields> for Shard {
+    type Error = EvalError;
+
+    fn try_from(f: ShardFields) -> Result<Self, EvalError> {
+        Shard::new(f.index, f.count)
+    }
 }
 
 impl Shard {
-    /// Whether the episode at `position` of the unsharded order is this shard's.
+    /// Shard `index` of `count`; an error unless `index < count`.
+    pub fn new(index: usize, count: usize) -> Result<Self, EvalError> {
+        if index >= count {
+            return Err(EvalError::option(
+                "--shard",
+                format!(
+                    "`{index}/{count}` is not I/N with 0 <= I < N (e.g. 0/4 for the first of four)"
+                ),
+            ));
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The whole work as one shard (`0/1`).
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Which shard, from 0.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// How many shards.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Whether item `position` of the unsharded order is this shard's.
     pub fn contains(&self, position: usize) -> bool {
         position % self.count == self.index
+    }
+
+    /// How many of the items `0..total` are this shard's.
+    pub fn share_of(&self, total: usize) -> usize {
+        (total + self.count - 1 - self.index) / self.count
     }
 }
 
@@ -57,10 +103,7 @@ impl FromStr for Shard {
             i.trim().parse().map_err(|_| bad())?,
             n.trim().parse().map_err(|_| bad())?,
         );
-        if count == 0 || index >= count {
-            return Err(bad());
-        }
-        Ok(Shard { index, count })
+        Shard::new(index, count).map_err(|_| bad())
     }
 }
 
@@ -77,16 +120,30 @@ mod tests {
     #[test]
     fn shards_parse_and_partition_positions() {
         let s: Shard = "2/3".parse().unwrap();
-        assert_eq!(s, Shard { index: 2, count: 3 });
+        assert_eq!(s, Shard::new(2, 3).unwrap());
         assert_eq!(s.to_string(), "2/3");
         for bad in ["3/3", "0/0", "1", "a/b", "-1/2"] {
             let e = bad.parse::<Shard>().unwrap_err().to_string();
             assert!(e.contains("--shard") && e.contains(bad), "{e}");
         }
-        // Every position belongs to exactly one shard.
-        let shards: Vec<Shard> = (0..3).map(|i| Shard { index: i, count: 3 }).collect();
+        // Every position belongs to exactly one shard, and each shard's share is its count.
+        let shards: Vec<Shard> = (0..3).map(|i| Shard::new(i, 3).unwrap()).collect();
         for p in 0..20 {
             assert_eq!(shards.iter().filter(|s| s.contains(p)).count(), 1);
         }
+        for total in 0..10 {
+            for s in &shards {
+                assert_eq!(
+                    s.share_of(total),
+                    (0..total).filter(|&p| s.contains(p)).count()
+                );
+            }
+        }
+        // A shard file cannot smuggle in an impossible shard.
+        for bad in [r#"{"index": 3, "count": 3}"#, r#"{"index": 0, "count": 0}"#] {
+            assert!(serde_json::from_str::<Shard>(bad).is_err(), "{bad}");
+        }
+        let good: Shard = serde_json::from_str(r#"{"index": 1, "count": 3}"#).unwrap();
+        assert_eq!(good, shards[1]);
     }
 }

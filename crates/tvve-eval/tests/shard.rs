@@ -34,7 +34,7 @@ fn unsharded(suite: Suite) -> EvalReport {
 
 /// Shard `index` of `count` through its JSON file, as `tvve eval --shard` writes it.
 fn shard_file(index: usize, count: usize, suite: Suite) -> ShardFile {
-    let shard = Shard { index, count };
+    let shard = Shard::new(index, count).unwrap();
     let opts = options(Some(shard));
     let conditions = evaluate_episodes(&mut policy(), &opts, suite, &mut |_, _| {}).unwrap();
     let file = ShardFile {

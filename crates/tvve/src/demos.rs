@@ -15,10 +15,9 @@ use std::path::PathBuf;
 
 use rayon::prelude::*;
 use tvve_data::write_episode;
+use tvve_eval::spec::Shard;
 use tvve_sim::task::{Task, all_tasks, task_by_name};
 use tvve_sim::{EVAL_SEED_BASE, EnvOptions, is_training_seed, record_expert};
-
-use tvve_eval::spec::Shard;
 
 use crate::PipelineError;
 
@@ -96,13 +95,13 @@ pub fn generate_demos(
         .join("all_variations/episodes");
     std::fs::create_dir_all(&episodes_dir)
         .map_err(|e| PipelineError::io("creating", &episodes_dir, e))?;
-    let shard = request.shard.unwrap_or(Shard { index: 0, count: 1 });
-    let stride = shard.count as u64;
+    let shard = request.shard.unwrap_or(Shard::WHOLE);
+    let stride = shard.count() as u64;
     // This shard's episode numbers: `index`, `index + count`, ... below `episodes`.
-    let mine = (request.episodes + shard.count - 1 - shard.index) / shard.count;
-    let number = |j: usize| shard.index + j * shard.count;
+    let mine = shard.share_of(request.episodes);
+    let number = |j: usize| shard.index() + j * shard.count();
     let batch = rayon::current_num_threads().max(1) as u64;
-    let first = request.seed + shard.index as u64;
+    let first = request.seed + shard.index() as u64;
     let (mut written, mut seed, mut skipped) = (0usize, first, 0usize);
     while written < mine {
         let seeds: Vec<u64> = (0..batch).map(|k| seed + k * stride).collect();

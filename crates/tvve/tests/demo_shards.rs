@@ -61,7 +61,7 @@ fn shards_fill_one_dataset_and_one_shard_is_the_unsharded_request() {
         root.join("sharded"),
     );
     let all = generate_demos(&request(&whole, None), &mut |_| {}).unwrap();
-    let one = Shard { index: 0, count: 1 };
+    let one = Shard::WHOLE;
     assert_eq!(
         generate_demos(&request(&single, Some(one)), &mut |_| {}).unwrap(),
         all
@@ -74,7 +74,7 @@ fn shards_fill_one_dataset_and_one_shard_is_the_unsharded_request() {
 
     let mut written = 0;
     for index in [1, 0] {
-        let shard = Shard { index, count: 2 };
+        let shard = Shard::new(index, 2).unwrap();
         let summary = generate_demos(&request(&sharded, Some(shard)), &mut |_| {}).unwrap();
         assert_eq!(summary.stride, 2);
         assert_eq!(summary.seeds.start, 3 + index as u64);

@@ -14,12 +14,12 @@ use tvve_eval::evaluate::{ConditionEpisodes, evaluate_episodes, report_of};
 use tvve_eval::policy::ActionNoise;
 use tvve_eval::policy::model::{parse_views, views_name};
 use tvve_eval::report::{Entry, ReportInput, write_report};
-
-use super::eval_output::{document, print_tables, write_json};
 use tvve_eval::shard::{Shard, ShardEntry, ShardFile, ShardPlan};
 use tvve_eval::{EvalOptions, EvalReport, ExpertPolicy, ModelPolicy, Policy, RandomPolicy, Suite};
 use tvve_geom::SceneBounds;
 use tvve_run::TrainedRun;
+
+use super::eval_output::{document, print_tables, write_json};
 
 /// Traced steps per task-episode for the views figure, and the most rows it gets.
 const TRACE_STEPS: usize = 3;
@@ -116,9 +116,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if let Some(EvalCommand::Merge(merge)) = &args.command {
         return super::eval_merge::run(merge);
     }
-    if args.shard.is_some() {
-        check_shard_args(args)?;
-    }
+    let shard_output = shard_output(args)?;
     args.precision.apply(&args.device)?;
     let bounds = bounds(&args.bounds)?;
     let suite = Suite::parse(&args.suite)?;
@@ -208,7 +206,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             json!({"mm": noise.position_mm, "deg": noise.rotation_deg}),
         );
     }
-    if let Some(shard) = args.shard {
+    if let Some((shard, target)) = shard_output {
         eprintln!("\nshard {shard} alone (tvve eval merge combines the shards):");
         print_tables(&entries);
         let file = ShardFile {
@@ -217,7 +215,6 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             entries: shard_entries,
             extra,
         };
-        let target = args.json.as_deref().expect("checked by check_shard_args");
         return write_json(target, &serde_json::to_value(&file)?);
     }
     print_tables(&entries);
@@ -240,15 +237,18 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     Ok(())
 }
 
-/// A shard plays only part of the episodes and keeps them raw: it writes a `--json` file and
-/// nothing that summarises or compares whole evaluations.
-fn check_shard_args(args: &EvalArgs) -> Result<()> {
-    let shard = args.shard.expect("called with --shard");
-    if args.json.is_none() {
+/// With `--shard`, the shard and the `--json` target its raw episodes go to. A shard plays
+/// only part of the episodes: it writes that file and nothing that summarises or compares
+/// whole evaluations.
+fn shard_output(args: &EvalArgs) -> Result<Option<(Shard, &Path)>> {
+    let Some(shard) = args.shard else {
+        return Ok(None);
+    };
+    let Some(target) = args.json.as_deref() else {
         bail!(
             "--shard {shard} writes its episodes to --json FILE for `tvve eval merge`: give --json"
         );
-    }
+    };
     let refused = [
         ("--report", args.report.is_some()),
         ("--compare", !args.compare.is_empty()),
@@ -259,7 +259,7 @@ fn check_shard_args(args: &EvalArgs) -> Result<()> {
             "{flag} needs the whole evaluation: run it on `tvve eval merge`'s output, not with --shard {shard}"
         );
     }
-    Ok(())
+    Ok(Some((shard, target)))
 }
 
 /// A shard's entry: the report's policy, views and tasks with every episode it played.
@@ -332,10 +332,7 @@ fn run_one(
 ) -> Result<(EvalReport, Vec<ConditionEpisodes>)> {
     let conditions = suite.conditions().len();
     let all = options.tasks.len() * options.episodes * options.repeats;
-    let total = match options.shard {
-        Some(s) => (0..all).filter(|&i| s.contains(i)).count(),
-        None => all,
-    } * conditions;
+    let total = options.shard.map_or(all, |s| s.share_of(all)) * conditions;
     let label = policy.describe();
     let mut bar = EpisodeBar::new(&label, total);
     let episodes = evaluate_episodes(policy, options, suite, &mut |condition, r| {
