@@ -199,6 +199,22 @@ pub fn force_level(level: SimdLevel) -> Result<(), SimdLevelError> {
     }
 }
 
+/// For a test binary that runs at one level: makes this process run at `level` and returns
+/// `true`, or, where the CPU lacks `level`, says so on stderr and returns `false` (the test then
+/// passes without running). Panics if the process already runs at another level.
+pub fn force_level_or_skip(level: SimdLevel) -> bool {
+    if level > SimdLevel::detected() {
+        eprintln!(
+            "skipped: this CPU lacks SIMD level {level} (it has up to {})",
+            SimdLevel::detected()
+        );
+        return false;
+    }
+    force_level(level).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(SimdLevel::active(), level, "the dispatch level");
+    true
+}
+
 /// Defines a function whose body is compiled at every [`SimdLevel`] and that runs the version
 /// of [`SimdLevel::active`]. Callees of the body must be `#[inline(always)]` to be compiled
 /// with the level's features. The second form, `fn name / name_at(..)`, also defines
@@ -292,6 +308,7 @@ mod tests {
             let e = SimdLevel::parse(level.name()).unwrap_err();
             assert!(e.to_string().contains("TVVE_SIMD"), "{e}");
             assert!(force_level(level).is_err());
+            assert!(!force_level_or_skip(level));
         }
         assert_eq!(SimdLevel::available()[0], SimdLevel::Portable);
         assert_eq!(SimdLevel::available().last(), Some(&SimdLevel::detected()));
@@ -310,6 +327,7 @@ mod tests {
     fn force_level_is_idempotent_and_exclusive() {
         let level = SimdLevel::active();
         assert_eq!(force_level(level), Ok(()));
+        assert!(force_level_or_skip(level));
         if let Some(&other) = SimdLevel::available().iter().find(|&&l| l != level) {
             assert_eq!(
                 force_level(other),

@@ -5,22 +5,10 @@
 //! passes without running.
 
 use tvve_geom::{SeededRng, farthest_point_sampling};
-use tvve_simd::{SimdLevel, force_level};
-
-/// Fixes this process at the binary's level (`crate::level`) before the first dispatch and
-/// checks that it is; `false` (with a note on stderr) where the CPU lacks the level.
+/// Fixes this process at the binary's level (`crate::level`) before the first dispatch;
+/// `false` where the CPU lacks the level.
 fn at_level() -> bool {
-    let level = crate::level();
-    if level > SimdLevel::detected() {
-        eprintln!(
-            "skipped: this CPU lacks SIMD level {level} (it has up to {})",
-            SimdLevel::detected()
-        );
-        return false;
-    }
-    force_level(level).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(SimdLevel::active(), level);
-    true
+    tvve_simd::force_level_or_skip(crate::level())
 }
 
 /// FPS by definition: after the seeded first point, each pick is the point whose nearest

@@ -7,23 +7,10 @@
 mod activations;
 mod attention;
 
-use tvve_simd::{SimdLevel, force_level};
-
 /// Makes this process run at the level the binary names (`crate::level`), and checks it does;
-/// `false` (with a note on stderr) where the CPU lacks that level, and the test then passes
-/// without running.
+/// `false` where the CPU lacks that level, and the test then passes without running.
 pub fn at_level() -> bool {
-    let level = crate::level();
-    if level > SimdLevel::detected() {
-        eprintln!(
-            "skipped: this CPU lacks SIMD level {level} (it has up to {})",
-            SimdLevel::detected()
-        );
-        return false;
-    }
-    force_level(level).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(SimdLevel::active(), level, "the kernels' dispatch level");
-    true
+    tvve_simd::force_level_or_skip(crate::level())
 }
 
 /// Asserts that `a` and `b` agree element by element within `tol` (relative above 1 in
